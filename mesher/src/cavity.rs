@@ -1,0 +1,97 @@
+//! Mold cavities: the inside/outside and distance queries the classification needs.
+
+use parry3d_f64::na::Point3;
+use parry3d_f64::query::PointQuery;
+use parry3d_f64::shape::Cylinder;
+
+/// The nearest point of the mold surface, seen from a query point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoint {
+    /// Signed distance to the surface, m: negative inside the cavity, positive outside.
+    pub distance: f64,
+    /// Unit outward normal of the surface at the nearest point.
+    pub normal: [f64; 3],
+}
+
+/// A closed region that the melt fills.
+pub trait Cavity: Sync {
+    /// Axis-aligned bounds of the cavity, m (`lo`, `hi`). Along an axis on which the cavity is
+    /// unbounded (a periodic pipe), the bounds of one period.
+    fn bounds(&self) -> ([f64; 3], [f64; 3]);
+
+    /// Signed distance and outward normal at the surface point nearest to `p`.
+    fn surface_point(&self, p: [f64; 3]) -> SurfacePoint;
+}
+
+/// A straight pipe of circular cross-section along z, open at both ends (periodic flow).
+///
+/// The distance query goes through parry's [`Cylinder`] (whose axis is y, so the query point's
+/// y and z are swapped), made long enough that its end caps never come into play.
+#[derive(Clone, Debug)]
+pub struct Pipe {
+    radius: f64,
+    length: f64,
+    cylinder: Cylinder,
+}
+
+impl Pipe {
+    /// A pipe of the given radius, its axis the z axis; `length` is one period, from z = 0.
+    pub fn new(radius: f64, length: f64) -> Self {
+        let half_height = 1.0e3 * (radius + length);
+        Self {
+            radius,
+            length,
+            cylinder: Cylinder::new(half_height, radius),
+        }
+    }
+}
+
+impl Cavity for Pipe {
+    fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        let r = self.radius;
+        ([-r, -r, 0.0], [r, r, self.length])
+    }
+
+    fn surface_point(&self, p: [f64; 3]) -> SurfacePoint {
+        // Pipe along z = cylinder along y: swap y and z (an isometry of distances).
+        let local = Point3::new(p[0], p[2], p[1]);
+        let proj = self.cylinder.project_local_point(&local, false);
+        let offset = local - proj.point;
+        let len = offset.norm();
+        let sign = if proj.is_inside { -1.0 } else { 1.0 };
+        // Outward normal: from the surface away from the cavity. On the axis (len = 0 only
+        // when the point is on the surface itself) fall back to the radial direction.
+        let n_local = if len > 0.0 {
+            offset * (sign / len)
+        } else {
+            let rad = (p[0] * p[0] + p[1] * p[1]).sqrt().max(f64::MIN_POSITIVE);
+            parry3d_f64::na::Vector3::new(p[0] / rad, 0.0, p[1] / rad)
+        };
+        SurfacePoint {
+            distance: sign * len,
+            normal: [n_local.x, n_local.z, n_local.y],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pipe_distance_is_radius_minus_r() {
+        let pipe = Pipe::new(1.0e-3, 1.0e-3);
+        for &(x, y) in &[
+            (0.0, 0.5e-3),
+            (0.3e-3, -0.4e-3),
+            (1.2e-3, 0.0),
+            (-0.9e-3, 0.9e-3),
+        ] {
+            let sp = pipe.surface_point([x, y, 0.4e-3]);
+            let r: f64 = (x * x + y * y).sqrt();
+            assert!((sp.distance - (r - 1.0e-3)).abs() < 1e-12, "{sp:?}");
+            assert!((sp.normal[0] - x / r).abs() < 1e-9 && (sp.normal[1] - y / r).abs() < 1e-9);
+            assert!(sp.normal[2].abs() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,29 @@
+//! Mold geometry to SPH particle layers.
+//!
+//! The mesher puts a cubic lattice of spacing `dx` over a cavity and sorts every node into
+//! cavity (fluid), wall (the first layer outside the surface) or dummy (the layers behind it, out
+//! to the kernel support), the *enhanced* wall treatment of Xu et al. (CMAME 2013). Each boundary
+//! node carries its outward normal and its distance to the surface, from parry's point queries.
+//!
+//! Data flows one way: geometry ([`Cavity`]) and a [`Lattice`] go in, [`ParticleLayers`] come
+//! out; nothing here knows about the solver.
+#![warn(missing_docs)]
+
+mod cavity;
+mod classify;
+mod error;
+mod lattice;
+mod layers;
+
+pub use cavity::{Cavity, Pipe, SurfacePoint};
+pub use classify::classify;
+pub use error::MesherError;
+pub use lattice::Lattice;
+pub use layers::{BoundaryNode, NodeKind, ParticleLayers};
+
+/// Number of boundary layers (wall plus dummies) that complete the kernel support:
+/// `ceil(support / dx)` with the support `3 h` of the quintic spline.
+pub fn boundary_layers(h_over_dx: f64) -> usize {
+    // A tiny tolerance keeps 3.0000000001 from asking for a fourth layer.
+    ((3.0 * h_over_dx) - 1e-9).ceil().max(1.0) as usize
+}

@@ -1,0 +1,176 @@
+//! The `sprue` command line: `run` and `check`.
+
+use crate::run::{run, Progress, RunOptions};
+use crate::Scene;
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// The default case, embedded so that `sprue run` works anywhere.
+pub const DEFAULT_SCENE: &str = include_str!("../../molds/poiseuille.json");
+
+#[derive(Parser)]
+#[command(
+    name = "sprue",
+    version,
+    about = "SPH simulation of shear-thinning melt filling a mold"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene (without one, the embedded default: Newtonian start-up pipe flow, R/dx = 8).
+    Run {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Output folder (default: out/<scene name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Validate a scene and print particle counts, time step and a run-time estimate.
+    Check {
+        #[command(flatten)]
+        scene: SceneArgs,
+    },
+}
+
+#[derive(Args)]
+struct SceneArgs {
+    /// Scene file (JSON).
+    scene: Option<PathBuf>,
+    /// Override a scene field by its dotted path, e.g. --set dx=6.25e-5 --set output.interval=0.1
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+impl SceneArgs {
+    fn load(&self) -> anyhow::Result<Scene> {
+        Ok(match &self.scene {
+            Some(path) => Scene::load(path, &self.set)?,
+            None => Scene::from_json(DEFAULT_SCENE, "<embedded molds/poiseuille.json>", &self.set)?,
+        })
+    }
+}
+
+/// Parses the process arguments and runs the command.
+pub fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run {
+            scene,
+            out,
+            quiet,
+            threads,
+        } => {
+            if let Some(n) = threads {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build_global()
+                    .context("cannot set the thread count")?;
+            }
+            let scene = scene.load()?;
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            let name = scene.name.clone();
+            if !quiet {
+                eprintln!(
+                    "[sprue] running {name} ({}) into {}",
+                    scene.source,
+                    out.display()
+                );
+            }
+            let opts = RunOptions {
+                out_dir: Some(out.clone()),
+                progress: if quiet {
+                    Progress::Quiet
+                } else {
+                    Progress::Auto
+                },
+            };
+            let s = run(scene, &opts, |_| {})?;
+            if !quiet {
+                println!(
+                    "{name}: {} steps to t = {:.4} s in {:.1} s ({:.0} ns per particle per step, {:.1} \
+                     neighbours, {} threads); {} fluid, {} wall, {} dummy particles",
+                    s.steps,
+                    s.t_reached,
+                    s.wall_time_s,
+                    s.ns_per_particle_step,
+                    s.mean_neighbours,
+                    s.threads,
+                    s.particles.fluid,
+                    s.particles.wall,
+                    s.particles.dummy
+                );
+                println!(
+                    "output: {0}/particles.pvd (open in ParaView), {0}/series.csv, {0}/summary.json",
+                    out.display()
+                );
+            }
+            Ok(())
+        }
+        Command::Check { scene } => check(&scene.load()?),
+    }
+}
+
+/// Builds the particles, times a few steps, and prints what a run would cost.
+fn check(scene: &Scene) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    let mut sim = crate::Simulation::new(scene.clone())?;
+    let setup = t0.elapsed().as_secs_f64();
+    let (dt, limit) = sim.next_dt();
+    let b = sim.boundary();
+    let walls = b
+        .kind
+        .iter()
+        .filter(|&&k| k == crate::particles::kind::WALL)
+        .count();
+    println!("scene      {} ({})", scene.name, scene.source);
+    println!(
+        "particles  {} fluid, {} wall, {} dummy",
+        sim.fluid().len(),
+        walls,
+        b.len() - walls
+    );
+    println!(
+        "h          {:.4e} m (h/dx = {}), support {:.4e} m",
+        scene.h(),
+        scene.h_over_dx,
+        3.0 * scene.h()
+    );
+    println!(
+        "c          {:.4e} m/s (u_ref {:.3e} m/s, Mach {:.3})",
+        scene.eos.sound_speed(),
+        scene.u_ref,
+        scene.u_ref / scene.eos.sound_speed()
+    );
+    println!("first dt   {dt:.4e} s, set by the {limit} limit");
+    let steps = (scene.t_end / dt).ceil();
+    println!("steps      about {steps} to t_end = {} s", scene.t_end);
+    println!("frames     {}", scene.output.times.len() + 1);
+    let t1 = Instant::now();
+    let mut n = 0;
+    while n < 20 && (n < 3 || t1.elapsed().as_secs_f64() < 2.0) {
+        sim.step(Real::INFINITY)?;
+        n += 1;
+    }
+    let per_step = t1.elapsed().as_secs_f64() / n as f64;
+    println!(
+        "estimate   {:.0} s ({per_step:.3e} s per step over {n} timed steps, {:.0} ns per particle per \
+         step; set-up {setup:.2} s)",
+        per_step * steps as f64,
+        per_step * 1e9 / (sim.fluid().len() + sim.active_boundary()).max(1) as f64
+    );
+    Ok(())
+}
+
+use crate::math::Real;

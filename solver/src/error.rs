@@ -1,0 +1,64 @@
+//! The solver's error type, wrapping each stage's errors.
+
+use crate::math::{Real, Vec3};
+
+/// The quantity that went out of bounds in an unstable run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    /// Position is not finite.
+    Position,
+    /// Velocity is not finite.
+    Velocity,
+    /// Density is not finite, or too far from the reference density.
+    Density,
+}
+
+impl std::fmt::Display for Quantity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Quantity::Position => "position",
+            Quantity::Velocity => "velocity",
+            Quantity::Density => "density",
+        })
+    }
+}
+
+/// Why a run could not start or could not go on.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SolverError {
+    /// The scene is invalid.
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+    /// The mold geometry could not be turned into particles.
+    #[error("mesher: {0}")]
+    Mesher(#[from] sprue_mesher::MesherError),
+    /// Output could not be written.
+    #[error("output: {0}")]
+    Output(#[from] crate::io::OutputError),
+    /// The run became unstable.
+    #[error(
+        "unstable at step {step}, t = {time:.6e} s: particle {id} at ({:.4e}, {:.4e}, {:.4e}) m has \
+         {quantity} {value:.6e} ({rule}); the last good state, step {last_good_step}, is kept as \
+         the last frame. Try a smaller time step (time_step.cfl) or a larger eos.c",
+        position.x, position.y, position.z
+    )]
+    Unstable {
+        /// Step at which the bad value appeared.
+        step: u64,
+        /// Simulated time of that step, s.
+        time: Real,
+        /// Stable id of the offending particle.
+        id: u32,
+        /// Its last good position, m.
+        position: Vec3,
+        /// The quantity that went bad.
+        quantity: Quantity,
+        /// Its value (for density, the density in kg/m^3).
+        value: Real,
+        /// The bound it broke.
+        rule: String,
+        /// The last step whose state was good.
+        last_good_step: u64,
+    },
+}

@@ -1,0 +1,51 @@
+//! Output files, one module per format, all written atomically (temporary file, then rename),
+//! so that a reader never sees half a file and an interrupted run keeps its last good frame.
+
+mod pvd;
+mod series;
+mod summary;
+mod vtu;
+
+pub use pvd::write_pvd;
+pub use series::SeriesWriter;
+pub use summary::{ParticleCounts, Summary};
+pub use vtu::{write_points, PointArray};
+
+use std::path::{Path, PathBuf};
+
+/// Why output could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// A file or folder could not be written.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// vtkio refused the data.
+    #[error("cannot encode {path} as VTK: {message}")]
+    Vtk {
+        /// The file.
+        path: PathBuf,
+        /// vtkio's message.
+        message: String,
+    },
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder, then renames it.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    let io_err = |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(io_err)?;
+    }
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, bytes).map_err(io_err)?;
+    std::fs::rename(&tmp, path).map_err(io_err)
+}

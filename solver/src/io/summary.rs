@@ -1,0 +1,62 @@
+//! `summary.json`: the run's outcome, in a stable schema for scripts (see the README).
+
+use super::{write_atomic, OutputError};
+use serde::Serialize;
+use std::path::Path;
+
+/// Particle counts by kind.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+pub struct ParticleCounts {
+    /// Fluid particles.
+    pub fluid: usize,
+    /// Wall particles (first boundary layer).
+    pub wall: usize,
+    /// Dummy particles (deeper boundary layers).
+    pub dummy: usize,
+}
+
+/// Schema `sprue.summary/1`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Always `"sprue.summary/1"`.
+    pub schema: &'static str,
+    /// Scene name.
+    pub scene: String,
+    /// `"completed"` or `"unstable"`.
+    pub status: &'static str,
+    /// The error message of an unstable run.
+    pub error: Option<String>,
+    /// Steps taken.
+    pub steps: u64,
+    /// End time asked for, s.
+    pub t_end: f64,
+    /// Simulated time reached, s.
+    pub t_reached: f64,
+    /// Wall-clock time of the whole run (set-up and output included), s.
+    pub wall_time_s: f64,
+    /// Wall-clock time of the step loop alone, s.
+    pub step_time_s: f64,
+    /// Particle counts by kind.
+    pub particles: ParticleCounts,
+    /// Step-loop time per step per particle that took part (fluid plus boundary particles with
+    /// fluid in their support), ns.
+    pub ns_per_particle_step: f64,
+    /// Mean neighbours per fluid particle within the kernel support (fluid and boundary).
+    pub mean_neighbours: f64,
+    /// Step-loop time per step per neighbour pair of the fluid, ns.
+    pub ns_per_neighbour: f64,
+    /// Threads of the step loop.
+    pub threads: usize,
+    /// Floating-point type of the solver (`f64` or `f32`).
+    pub real: &'static str,
+    /// sprue's version.
+    pub version: &'static str,
+}
+
+impl Summary {
+    /// Writes the summary as pretty JSON, atomically.
+    pub fn write(&self, path: &Path) -> Result<(), OutputError> {
+        let text = serde_json::to_string_pretty(self).expect("a summary always serialises");
+        write_atomic(path, format!("{text}\n").as_bytes())
+    }
+}

@@ -1,0 +1,30 @@
+//! sprue: weakly-compressible SPH for a shear-thinning melt filling an injection mold.
+//!
+//! The method is that of Xu, Ouyang, Yang & Liu (CMAME 256, 2013): continuity density, a
+//! quadratic or linear equation of state, the quintic spline kernel, the Cross viscosity model
+//! and fixed wall and dummy particle layers generated once from the mold geometry.
+//!
+//! Data flows one way: [`scene`] (what to run) -> the mesher (particles) -> [`Simulation`]
+//! (steps) -> [`io`] (frames, series, summary). [`run::run`] drives a whole scene.
+#![warn(missing_docs)]
+
+pub mod cli;
+pub mod error;
+pub mod integrate;
+pub mod io;
+pub mod kernel;
+pub mod material;
+pub mod math;
+pub mod neighbors;
+mod output;
+pub mod particles;
+pub mod passes;
+pub mod reference;
+pub mod run;
+pub mod scene;
+mod simulation;
+pub mod timestep;
+
+pub use error::SolverError;
+pub use scene::Scene;
+pub use simulation::{Features, Simulation};

@@ -1,0 +1,9 @@
+//! Neighbour search: a uniform cell grid with particles sorted by cell.
+
+mod grid;
+#[cfg(test)]
+mod naive;
+mod search;
+
+pub use grid::{permute, CellGrid, CellList, Stencil};
+pub use search::{for_each_neighbour, MinImage, NoWrap, Wrap};

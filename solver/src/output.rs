@@ -1,0 +1,137 @@
+//! The output folder of a run: frames, the ParaView collection and the series.
+//!
+//! ```text
+//! DIR/particles.pvd       frames with their times (open this in ParaView)
+//! DIR/frames/frame_NNNN.vtu
+//! DIR/boundary.vtu        wall and dummy particles, once (output.boundary = "once")
+//! DIR/series.csv          one row per frame
+//! DIR/summary.json        written at the end (see io::Summary)
+//! ```
+
+use crate::io::{write_points, write_pvd, OutputError, PointArray, SeriesWriter};
+use crate::math::{Real, Vec3};
+use crate::particles::kind;
+use crate::scene::{BoundaryOutput, Field};
+use crate::Simulation;
+use std::path::{Path, PathBuf};
+
+/// Writes the frames of one run.
+pub struct FrameWriter {
+    dir: PathBuf,
+    frames: Vec<(Real, String)>,
+    series: SeriesWriter,
+}
+
+impl FrameWriter {
+    /// Creates the folder and writes `boundary.vtu` if the scene asks for it once.
+    pub fn new(dir: &Path, sim: &Simulation) -> Result<Self, OutputError> {
+        std::fs::create_dir_all(dir.join("frames")).map_err(|source| OutputError::Io {
+            path: dir.join("frames"),
+            source,
+        })?;
+        let w = Self {
+            dir: dir.to_path_buf(),
+            frames: Vec::new(),
+            series: SeriesWriter::new(dir.join("series.csv")),
+        };
+        if sim.scene().output.boundary == BoundaryOutput::Once && !sim.boundary().is_empty() {
+            let b = sim.boundary();
+            write_points(
+                &dir.join("boundary.vtu"),
+                &b.pos,
+                vec![
+                    PointArray::Byte("kind", b.kind.clone()),
+                    PointArray::Vector("normal", b.normal.clone()),
+                    PointArray::Scalar("distance", b.distance.clone()),
+                    PointArray::Index("id", b.id.clone()),
+                ],
+            )?;
+        }
+        Ok(w)
+    }
+
+    /// The output folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Writes the current state as the next frame, and its row of `series.csv`.
+    pub fn write_frame(&mut self, sim: &mut Simulation) -> Result<(), OutputError> {
+        let spec = sim.scene().output.clone();
+        if sim.needs_shear_refresh(&spec.fields) {
+            sim.refresh_shear_rate();
+        }
+        let name = format!("frames/frame_{:04}.vtu", self.frames.len());
+        let (points, arrays) = frame_arrays(
+            sim,
+            &spec.fields,
+            spec.boundary == BoundaryOutput::EveryFrame,
+        );
+        write_points(&self.dir.join(&name), &points, arrays)?;
+        self.frames.push((sim.time(), name));
+        write_pvd(&self.dir.join("particles.pvd"), &self.frames)?;
+        self.series
+            .push(sim.time(), sim.next_dt().0, sim.steps(), &sim.stats())
+    }
+}
+
+/// Points and arrays of one frame: the fluid, then (if asked) the boundary particles.
+fn frame_arrays(
+    sim: &Simulation,
+    fields: &[Field],
+    with_boundary: bool,
+) -> (Vec<Vec3>, Vec<PointArray>) {
+    let f = sim.fluid();
+    let b = sim.boundary();
+    let eos = sim.eos();
+    let nb = if with_boundary { b.len() } else { 0 };
+    let mut points = f.pos.clone();
+    points.extend_from_slice(&b.pos[..nb]);
+    let zeros = |n: usize| vec![0.0 as Real; n];
+    let arrays = fields
+        .iter()
+        .map(|field| match field {
+            Field::Velocity => {
+                let mut v = f.vel.clone();
+                v.extend(std::iter::repeat_n(Vec3::zeros(), nb));
+                PointArray::Vector("velocity", v)
+            }
+            Field::Pressure => {
+                let mut v: Vec<Real> = f.rho.iter().map(|&r| eos.pressure(r)).collect();
+                v.extend_from_slice(&sim.wall_pressure()[..nb]);
+                PointArray::Scalar("pressure", v)
+            }
+            Field::Density => {
+                let mut v = f.rho.clone();
+                v.extend_from_slice(&sim.wall_density()[..nb]);
+                PointArray::Scalar("density", v)
+            }
+            Field::Viscosity => {
+                let mut v: Vec<Real> = sim
+                    .dynamic_viscosity()
+                    .iter()
+                    .zip(&f.rho)
+                    .map(|(mu, rho)| mu / rho)
+                    .collect();
+                v.extend(zeros(nb));
+                PointArray::Scalar("viscosity", v)
+            }
+            Field::ShearRate => {
+                let mut v = sim.shear_rate().to_vec();
+                v.extend(zeros(nb));
+                PointArray::Scalar("shear_rate", v)
+            }
+            Field::Kind => {
+                let mut v = vec![kind::FLUID; f.len()];
+                v.extend_from_slice(&b.kind[..nb]);
+                PointArray::Byte("kind", v)
+            }
+            Field::Id => {
+                let mut v = f.id.clone();
+                v.extend_from_slice(&b.id[..nb]);
+                PointArray::Index("id", v)
+            }
+        })
+        .collect();
+    (points, arrays)
+}

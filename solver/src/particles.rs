@@ -1,0 +1,85 @@
+//! Structure-of-arrays particle storage.
+//!
+//! Fluid particles move and are re-sorted by cell every step; boundary (wall and dummy)
+//! particles are fixed, generated once by the mesher and sorted once. Identity is the stable
+//! `id`, never the index, which changes with every sort.
+
+use crate::math::{Real, Vec3};
+
+/// Kind code written to the output (`kind` array).
+pub mod kind {
+    /// A fluid particle inside the mold.
+    pub const FLUID: u8 = 0;
+    /// A wall particle: first boundary layer.
+    pub const WALL: u8 = 1;
+    /// A dummy particle: the boundary layers behind the wall layer.
+    pub const DUMMY: u8 = 2;
+}
+
+/// The moving fluid particles.
+#[derive(Clone, Debug, Default)]
+pub struct FluidSet {
+    /// Positions, m.
+    pub pos: Vec<Vec3>,
+    /// Velocities, m/s.
+    pub vel: Vec<Vec3>,
+    /// Densities, kg/m^3 (evolved by the continuity equation).
+    pub rho: Vec<Real>,
+    /// Masses, kg (constant).
+    pub mass: Vec<Real>,
+    /// Stable particle identities.
+    pub id: Vec<u32>,
+}
+
+impl FluidSet {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Whether there are no fluid particles.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+}
+
+/// The fixed wall and dummy particles.
+#[derive(Clone, Debug, Default)]
+pub struct BoundarySet {
+    /// Positions, m.
+    pub pos: Vec<Vec3>,
+    /// Unit outward normals of the mold surface.
+    pub normal: Vec<Vec3>,
+    /// Distance to the mold surface, m.
+    pub distance: Vec<Real>,
+    /// [`kind::WALL`] or [`kind::DUMMY`].
+    pub kind: Vec<u8>,
+    /// Stable particle identities (after the fluid's).
+    pub id: Vec<u32>,
+    /// Volume of each boundary particle, `dx^3`, m^3.
+    pub volume: Real,
+}
+
+impl BoundarySet {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Whether there are no boundary particles.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Reorders every array by `perm` (new index i takes old index `perm[i]`).
+    pub fn permute(&mut self, perm: &[u32]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {
+            *v = perm.iter().map(|&i| v[i as usize]).collect();
+        }
+        apply(&mut self.pos, perm);
+        apply(&mut self.normal, perm);
+        apply(&mut self.distance, perm);
+        apply(&mut self.kind, perm);
+        apply(&mut self.id, perm);
+    }
+}

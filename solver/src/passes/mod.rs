@@ -1,0 +1,78 @@
+//! The physics passes of one rate evaluation, one file each.
+//!
+//! Each pass is a gather loop: every particle sums over its neighbours and writes only its own
+//! output slot, in parallel with rayon. No atomics, and the result does not depend on the
+//! number of threads. Passes read a [`StepContext`] plus particle views and write output slices.
+
+pub mod boundary;
+pub mod momentum;
+pub mod velocity_gradient;
+
+use crate::kernel::QuinticSpline;
+use crate::math::{Mat3, Real, Vec3};
+use crate::neighbors::{CellGrid, Wrap};
+
+/// Minimum number of particles per rayon task: below this, splitting costs more than it saves.
+pub(crate) const MIN_CHUNK: usize = 64;
+
+/// What every pass needs besides particle data.
+#[derive(Clone, Copy)]
+pub struct StepContext<'a, W: Wrap> {
+    /// The smoothing kernel.
+    pub kernel: QuinticSpline,
+    /// Cell grid shared by fluid and boundary particles.
+    pub grid: &'a CellGrid,
+    /// Cell ranges of the (cell-sorted) fluid particles.
+    pub fluid_start: &'a [u32],
+    /// Cell ranges of the (cell-sorted) boundary particles.
+    pub boundary_start: &'a [u32],
+    /// Pair displacement wrapping (periodic axes).
+    pub wrap: W,
+    /// Body force per unit mass (gravity included), m/s^2.
+    pub body_force: Vec3,
+}
+
+impl<W: Wrap> StepContext<'_, W> {
+    /// Square of the kernel support.
+    #[inline(always)]
+    pub fn support2(&self) -> Real {
+        let s = self.kernel.support();
+        s * s
+    }
+}
+
+/// The fluid state a rate evaluation reads.
+#[derive(Clone, Copy)]
+pub struct FluidView<'a> {
+    /// Positions, m.
+    pub pos: &'a [Vec3],
+    /// Velocities, m/s.
+    pub vel: &'a [Vec3],
+    /// Densities, kg/m^3.
+    pub rho: &'a [Real],
+    /// Masses, kg.
+    pub mass: &'a [Real],
+    /// Pressures, Pa.
+    pub p: &'a [Real],
+    /// Dynamic viscosities `rho nu(gdot)`, Pa s.
+    pub mu: &'a [Real],
+    /// Extra (viscous) stress, Pa; empty unless the stress form is in use.
+    pub tau: &'a [Mat3],
+}
+
+/// The boundary state a rate evaluation reads.
+#[derive(Clone, Copy)]
+pub struct WallView<'a> {
+    /// Positions, m.
+    pub pos: &'a [Vec3],
+    /// Extrapolated pressures, Pa.
+    pub p: &'a [Real],
+    /// Densities from the equation of state at the extrapolated pressure, kg/m^3.
+    pub rho: &'a [Real],
+    /// Velocity used in viscous terms (the no-slip ghost velocity), m/s.
+    pub v_ghost: &'a [Vec3],
+    /// Extrapolated extra stress, Pa; empty unless the stress form is in use.
+    pub tau: &'a [Mat3],
+    /// Volume of a boundary particle, m^3.
+    pub volume: Real,
+}

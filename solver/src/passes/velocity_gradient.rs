@@ -1,0 +1,117 @@
+//! Velocity gradient, shear rate and viscosity of each fluid particle (METHOD.md section 3).
+//!
+//! `L_a = sum_b V_b (v_b - v_a) (x) grad_a W_ab` over fluid and boundary neighbours (boundary
+//! particles with their no-slip ghost velocity), `d_a` its symmetric part made trace-free so that
+//! weak compressibility adds no spurious shear, `gdot = sqrt(2 d:d)`, `mu = rho nu(gdot)` and, for
+//! the stress form, `tau = 2 mu d`.
+
+use super::{FluidView, StepContext, WallView, MIN_CHUNK};
+use crate::material::ViscosityModel;
+use crate::math::{Mat3, Real};
+use crate::neighbors::{for_each_neighbour, Wrap};
+use rayon::prelude::*;
+
+/// Outputs, one slot per fluid particle.
+pub struct ShearState<'a> {
+    /// Shear rate, 1/s.
+    pub gdot: &'a mut [Real],
+    /// Dynamic viscosity, Pa s.
+    pub mu: &'a mut [Real],
+    /// Extra stress `2 mu d`, Pa; an empty slice skips it.
+    pub tau: &'a mut [Mat3],
+}
+
+/// Trace-free symmetric part of a velocity gradient.
+#[inline(always)]
+pub fn deviatoric_strain_rate(l: &Mat3) -> Mat3 {
+    let d = (l + l.transpose()) * 0.5;
+    d - Mat3::identity() * (d.trace() / 3.0)
+}
+
+/// Shear rate `sqrt(2 d:d)` of a strain-rate tensor.
+#[inline(always)]
+pub fn shear_rate(d: &Mat3) -> Real {
+    (2.0 * d.component_mul(d).sum()).sqrt()
+}
+
+/// Computes shear rate, viscosity and (if `out.tau` is not empty) extra stress.
+pub fn compute<W: Wrap>(
+    ctx: &StepContext<'_, W>,
+    fluid: &FluidView<'_>,
+    wall: &WallView<'_>,
+    model: &ViscosityModel,
+    out: ShearState<'_>,
+) {
+    let k = ctx.kernel;
+    let r2max = ctx.support2();
+    // The trace-free strain rate of particle a.
+    let strain = |a: usize| -> Mat3 {
+        let xa = fluid.pos[a];
+        let va = fluid.vel[a];
+        let st = ctx.grid.stencil(ctx.grid.coords(&xa));
+        let mut l = Mat3::zeros();
+        for_each_neighbour(
+            ctx.wrap,
+            &xa,
+            &st,
+            ctx.fluid_start,
+            fluid.pos,
+            r2max,
+            |b, d, r2| {
+                let vol = fluid.mass[b] / fluid.rho[b];
+                let g = d * (k.dw_over_r(r2.sqrt()) * vol);
+                l += (fluid.vel[b] - va) * g.transpose();
+            },
+        );
+        for_each_neighbour(
+            ctx.wrap,
+            &xa,
+            &st,
+            ctx.boundary_start,
+            wall.pos,
+            r2max,
+            |w, d, r2| {
+                let g = d * (k.dw_over_r(r2.sqrt()) * wall.volume);
+                l += (wall.v_ghost[w] - va) * g.transpose();
+            },
+        );
+        deviatoric_strain_rate(&l)
+    };
+    let rheology = |a: usize, d: &Mat3| -> (Real, Real) {
+        let gd = shear_rate(d);
+        (gd, fluid.rho[a] * model.nu(gd))
+    };
+    let outs = out.gdot.par_iter_mut().zip(out.mu.par_iter_mut());
+    if out.tau.is_empty() {
+        outs.enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(a, (gd, mu))| (*gd, *mu) = rheology(a, &strain(a)));
+    } else {
+        outs.zip(out.tau.par_iter_mut())
+            .enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(a, ((gd, mu), ta))| {
+                let d = strain(a);
+                (*gd, *mu) = rheology(a, &d);
+                *ta = d * (2.0 * *mu);
+            });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec3;
+
+    #[test]
+    fn shear_rate_of_simple_shear_is_exact() {
+        // v = (gamma y, 0, 0): L = [[0, gamma, 0], 0, 0], gdot = gamma.
+        let gamma = 37.5;
+        let mut l = Mat3::zeros();
+        l[(0, 1)] = gamma;
+        assert!((shear_rate(&deviatoric_strain_rate(&l)) - gamma).abs() < 1e-12);
+        // A pure dilatation carries no shear once the trace is removed.
+        let dil = Mat3::from_diagonal(&Vec3::new(2.0, 2.0, 2.0));
+        assert!(shear_rate(&deviatoric_strain_rate(&dil)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,331 @@
+//! Closed-form and 1D reference solutions that the validation compares SPH against, and the
+//! radial binning of a pipe-flow frame (METHOD.md section 9, CASES.md cases 1 and 2).
+
+use crate::material::ViscosityModel;
+use crate::math::{Real, Vec3};
+
+/// Bessel function J0 (power series below x = 16, Hankel asymptotics above; error < 1e-10).
+pub fn bessel_j0(x: f64) -> f64 {
+    bessel(0, x)
+}
+
+/// Bessel function J1 (as [`bessel_j0`]).
+pub fn bessel_j1(x: f64) -> f64 {
+    bessel(1, x)
+}
+
+fn bessel(n: u32, x: f64) -> f64 {
+    let ax = x.abs();
+    let sign = if n == 1 && x < 0.0 { -1.0 } else { 1.0 };
+    if ax < 16.0 {
+        // J_n(x) = sum_k (-1)^k (x/2)^(2k+n) / (k! (k+n)!)
+        let y = 0.25 * ax * ax;
+        let mut term = if n == 0 { 1.0 } else { 0.5 * ax };
+        let mut sum = term;
+        for k in 1..80 {
+            term *= -y / (k as f64 * (k + n) as f64);
+            sum += term;
+            if term.abs() < 1e-17 * sum.abs() {
+                break;
+            }
+        }
+        sign * sum
+    } else {
+        // Hankel: J_n = sqrt(2/(pi x)) (P cos chi - Q sin chi), mu = 4 n^2.
+        let mu = 4.0 * (n * n) as f64;
+        let chi = ax - (0.5 * n as f64 + 0.25) * std::f64::consts::PI;
+        let (mut p, mut q) = (1.0, 0.0);
+        let mut term = 1.0;
+        for k in 1..60 {
+            let kk = (2 * k - 1) as f64;
+            let next = term * (mu - kk * kk) / (k as f64 * 8.0 * ax);
+            // The series is asymptotic: stop at its smallest term.
+            if next.abs() >= term.abs() || next.abs() < 1e-17 {
+                break;
+            }
+            term = next;
+            if k % 2 == 1 {
+                q += if (k / 2) % 2 == 0 { term } else { -term };
+            } else {
+                p += if (k / 2) % 2 == 1 { -term } else { term };
+            }
+        }
+        sign * (2.0 / (std::f64::consts::PI * ax)).sqrt() * (p * chi.cos() - q * chi.sin())
+    }
+}
+
+/// The first `n` positive zeros of J0.
+pub fn bessel_j0_zeros(n: usize) -> Vec<f64> {
+    (1..=n)
+        .map(|k| {
+            let mut x = (k as f64 - 0.25) * std::f64::consts::PI;
+            for _ in 0..50 {
+                let dx = bessel_j0(x) / -bessel_j1(x);
+                x -= dx;
+                if dx.abs() < 1e-14 * x {
+                    break;
+                }
+            }
+            x
+        })
+        .collect()
+}
+
+/// Start-up flow of a Newtonian fluid in a pipe (Szymanski 1932), driven by body force `f`.
+pub struct StartupPipeFlow {
+    radius: f64,
+    nu: f64,
+    f: f64,
+    zeros: Vec<f64>,
+    j1: Vec<f64>,
+}
+
+impl StartupPipeFlow {
+    /// Pipe of radius `radius` (m), viscosity `nu` (m^2/s), body force `f` (m/s^2).
+    pub fn new(radius: f64, nu: f64, f: f64) -> Self {
+        let zeros = bessel_j0_zeros(200);
+        let j1 = zeros.iter().map(|&l| bessel_j1(l)).collect();
+        Self {
+            radius,
+            nu,
+            f,
+            zeros,
+            j1,
+        }
+    }
+
+    /// Steady centre velocity `F R^2 / (4 nu)`, m/s.
+    pub fn u_max(&self) -> f64 {
+        self.f * self.radius * self.radius / (4.0 * self.nu)
+    }
+
+    /// Axial velocity at radius `r` and time `t`, m/s.
+    pub fn velocity(&self, r: f64, t: f64) -> f64 {
+        let (rr, nu, f) = (self.radius, self.nu, self.f);
+        let steady = f / (4.0 * nu) * (rr * rr - r * r);
+        let mut sum = 0.0;
+        for (l, j1) in self.zeros.iter().zip(&self.j1) {
+            let decay = (-l * l * nu * t / (rr * rr)).exp();
+            if decay < 1e-18 {
+                break;
+            }
+            sum += bessel_j0(l * r / rr) / (l * l * l * j1) * decay;
+        }
+        steady - 2.0 * f * rr * rr / nu * sum
+    }
+}
+
+/// Steady pipe flow of a generalised Newtonian fluid: `tau_rz = rho F r / 2` exactly, so the
+/// shear rate solves `nu(gdot) gdot = F r / 2` and `u(r) = int_r^R gdot(s) ds`.
+pub struct SteadyPipeFlow {
+    radius: f64,
+    /// Velocity at `r_i = i R / (n - 1)`.
+    u: Vec<f64>,
+}
+
+impl SteadyPipeFlow {
+    /// Pipe of radius `radius` (m), viscosity law `model`, body force `f` (m/s^2).
+    pub fn new(radius: f64, model: &ViscosityModel, f: f64) -> Self {
+        let n = 4001;
+        let dr = radius / (n - 1) as f64;
+        let gdot = |r: f64| -> f64 {
+            let target = f * r / 2.0;
+            let stress = |g: f64| model.nu(g as Real) as f64 * g;
+            let (mut lo, mut hi) = (0.0, 1.0);
+            while stress(hi) < target {
+                hi *= 2.0;
+            }
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if stress(mid) < target {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        let g: Vec<f64> = (0..n).map(|i| gdot(i as f64 * dr)).collect();
+        let mut u = vec![0.0; n];
+        for i in (0..n - 1).rev() {
+            u[i] = u[i + 1] + 0.5 * (g[i] + g[i + 1]) * dr;
+        }
+        Self { radius, u }
+    }
+
+    /// Axial velocity at radius `r`, m/s.
+    pub fn velocity(&self, r: f64) -> f64 {
+        interpolate(&self.u, self.radius, r)
+    }
+
+    /// Centre velocity, m/s.
+    pub fn centre(&self) -> f64 {
+        self.u[0]
+    }
+}
+
+/// Transient pipe flow of a generalised Newtonian fluid from rest: a fine 1D radial
+/// finite-volume solve of `du/dt = F + (1/r) d/dr (r nu(|du/dr|) du/dr)`, `u(R) = 0`
+/// (explicit in time at a fifth of the diffusive limit).
+pub fn transient_pipe_flow(
+    radius: f64,
+    model: &ViscosityModel,
+    f: f64,
+    times: &[f64],
+    cells: usize,
+) -> Vec<Vec<f64>> {
+    let n = cells + 1;
+    let dr = radius / cells as f64;
+    let nu_max = model.nu_max() as f64;
+    let dt_max = 0.2 * dr * dr / nu_max;
+    let mut u = vec![0.0; n];
+    let mut q = vec![0.0; n]; // q[i]: r tau / rho at face i + 1/2
+    let mut t = 0.0;
+    let mut out = Vec::new();
+    for &t_out in times {
+        while t < t_out - 1e-12 {
+            let dt = dt_max.min(t_out - t);
+            for i in 0..n - 1 {
+                let g = (u[i + 1] - u[i]) / dr;
+                q[i] = (i as f64 + 0.5) * dr * model.nu(g.abs() as Real) as f64 * g;
+            }
+            u[0] += dt * (f + 8.0 * q[0] / (dr * dr));
+            for i in 1..n - 1 {
+                u[i] += dt * (f + (q[i] - q[i - 1]) / (i as f64 * dr * dr));
+            }
+            t += dt;
+        }
+        out.push(u.clone());
+    }
+    out
+}
+
+/// Linear interpolation in a profile sampled at `i R / (len - 1)`.
+pub fn interpolate(u: &[f64], radius: f64, r: f64) -> f64 {
+    let x = (r / radius).clamp(0.0, 1.0) * (u.len() - 1) as f64;
+    let i = (x.floor() as usize).min(u.len() - 2);
+    let w = x - i as f64;
+    u[i] * (1.0 - w) + u[i + 1] * w
+}
+
+/// One radial bin of a pipe-flow frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadialBin {
+    /// Mean radius of the particles in the bin, m.
+    pub r: f64,
+    /// Mean SPH axial velocity, m/s.
+    pub u_sph: f64,
+    /// Mean reference velocity at the same particles' radii, m/s.
+    pub u_ref: f64,
+    /// Particles in the bin.
+    pub count: usize,
+}
+
+/// Bins the axial velocity of particles by radius (bin width `width`), each bin's mean compared
+/// with the reference evaluated at the same particles.
+pub fn radial_bins(
+    pos: &[Vec3],
+    vel: &[Vec3],
+    width: f64,
+    reference: impl Fn(f64) -> f64,
+) -> Vec<RadialBin> {
+    let mut bins: Vec<(f64, f64, f64, usize)> = Vec::new();
+    for (p, v) in pos.iter().zip(vel) {
+        let r = ((p.x * p.x + p.y * p.y) as f64).sqrt();
+        let b = (r / width) as usize;
+        if bins.len() <= b {
+            bins.resize(b + 1, (0.0, 0.0, 0.0, 0));
+        }
+        let e = &mut bins[b];
+        e.0 += r;
+        e.1 += v.z as f64;
+        e.2 += reference(r);
+        e.3 += 1;
+    }
+    bins.into_iter()
+        .filter(|b| b.3 > 0)
+        .map(|(r, u, w, n)| RadialBin {
+            r: r / n as f64,
+            u_sph: u / n as f64,
+            u_ref: w / n as f64,
+            count: n,
+        })
+        .collect()
+}
+
+/// L_inf and L2 (root mean square over bins) of `u_sph - u_ref`, divided by `scale`.
+pub fn bin_errors(bins: &[RadialBin], scale: f64) -> (f64, f64) {
+    let linf = bins
+        .iter()
+        .map(|b| (b.u_sph - b.u_ref).abs())
+        .fold(0.0, f64::max);
+    let l2 = (bins
+        .iter()
+        .map(|b| (b.u_sph - b.u_ref).powi(2))
+        .sum::<f64>()
+        / bins.len().max(1) as f64)
+        .sqrt();
+    (linf / scale, l2 / scale)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bessel_values_and_zeros() {
+        // Abramowitz & Stegun table 9.1 and 9.5.
+        assert!((bessel_j0(1.0) - 0.765_197_686_557_966_6).abs() < 1e-12);
+        assert!((bessel_j1(1.0) - 0.440_050_585_744_933_5).abs() < 1e-12);
+        assert!((bessel_j0(15.0) - -0.014_224_472_826_780_77).abs() < 1e-10);
+        assert!((bessel_j1(20.0) - 0.066_833_124_175_850_04).abs() < 1e-10);
+        // Both sides of the switch at x = 16 agree.
+        assert!((bessel(0, 16.0 - 1e-9) - bessel(0, 16.0)).abs() < 1e-10);
+        assert!((bessel(1, 16.0 - 1e-9) - bessel(1, 16.0)).abs() < 1e-10);
+        let z = bessel_j0_zeros(3);
+        assert!((z[0] - 2.404_825_557_695_773).abs() < 1e-12);
+        assert!((z[2] - 8.653_727_912_911_013).abs() < 1e-11);
+    }
+
+    #[test]
+    fn szymanski_axis_values_of_cases_md() {
+        let s = StartupPipeFlow::new(1e-3, 1e-6, 1e-4);
+        for (tau, want) in [
+            (0.05, 0.1996),
+            (0.1, 0.3852),
+            (0.2, 0.6518),
+            (0.5, 0.9385),
+            (1.0, 0.9966),
+        ] {
+            let got = s.velocity(0.0, tau) / s.u_max();
+            assert!((got - want).abs() < 1e-4, "nu t / R^2 = {tau}: {got}");
+        }
+        assert!(s.velocity(0.3e-3, 0.0).abs() < 1e-9 * s.u_max());
+    }
+
+    #[test]
+    fn cross_references_match_cases_md() {
+        let m = ViscosityModel::Cross {
+            nu0: 1e-6,
+            nu_inf: 1e-7,
+            k: 50.0,
+            m: 1.0,
+        };
+        let st = SteadyPipeFlow::new(1e-3, &m, 1e-4);
+        assert!(
+            (st.centre() - 1.229e-4).abs() < 0.001e-4,
+            "centre {}",
+            st.centre()
+        );
+        for (x, want) in [(0.2, 0.988), (0.4, 0.928), (0.6, 0.764), (0.8, 0.459)] {
+            let got = st.velocity(x * 1e-3) / st.centre();
+            assert!((got - want).abs() < 1.5e-3, "r/R = {x}: {got}");
+        }
+        let times = [1.0, 2.0, 3.0];
+        let tr = transient_pipe_flow(1e-3, &m, 1e-4, &times, 100);
+        for (u, want) in tr.iter().zip([0.509, 0.744, 0.866]) {
+            let got = u[0] / st.centre();
+            assert!((got - want).abs() < 2e-3, "{got} vs {want}");
+        }
+    }
+}

@@ -1,0 +1,229 @@
+//! The scene file as written: a serde mirror of the JSON that refuses unknown fields.
+//!
+//! Nothing here is checked beyond types; [`super::validate`] turns a [`RawScene`] into a
+//! [`super::Scene`] that cannot be invalid.
+
+// The fields mirror the JSON one to one; the README documents each of them (units, defaults).
+#![allow(missing_docs)]
+
+use serde::Deserialize;
+
+/// Top level of a scene file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScene {
+    pub name: Option<String>,
+    pub description: Option<String>,
+    pub dx: f64,
+    #[serde(default = "one")]
+    pub h_over_dx: f64,
+    pub t_end: f64,
+    pub geometry: RawGeometry,
+    #[serde(default)]
+    pub periodic: Vec<Axis>,
+    pub fluid: RawFluid,
+    pub eos: RawEos,
+    #[serde(default)]
+    pub body_force: [f64; 3],
+    pub u_ref: Option<f64>,
+    #[serde(default)]
+    pub momentum: RawMomentum,
+    #[serde(default)]
+    pub walls: RawWalls,
+    #[serde(default)]
+    pub time_step: RawTimeStep,
+    #[serde(default)]
+    pub stability: RawStability,
+    #[serde(default)]
+    pub output: RawOutput,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A coordinate axis.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RawGeometry {
+    /// A straight pipe along z, periodic in z.
+    Pipe { radius: f64, length: f64 },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFluid {
+    pub rho0: f64,
+    pub viscosity: RawViscosity,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RawViscosity {
+    Newtonian {
+        nu: f64,
+    },
+    Cross {
+        nu0: f64,
+        nu_inf: f64,
+        k: f64,
+        m: f64,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RawEos {
+    Linear { c: f64 },
+    Quadratic { c: f64 },
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureForm {
+    /// `-sum m_b (p_a/rho_a^2 + p_b/rho_b^2) grad W`: conserves momentum (the paper's).
+    #[default]
+    Symmetric,
+    /// `-sum m_b (p_b - p_a)/(rho_a rho_b) grad W`: blind to a uniform pressure.
+    Consistent,
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ViscousForm {
+    /// Morris et al. (1997) Laplacian form.
+    #[default]
+    Morris,
+    /// Divergence of the extra stress `tau = 2 mu d` (the paper's).
+    Stress,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawMomentum {
+    #[serde(default)]
+    pub pressure: PressureForm,
+    #[serde(default)]
+    pub viscosity: ViscousForm,
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum NoSlipRaw {
+    #[default]
+    Ghost,
+    Zero,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawWalls {
+    #[serde(default)]
+    pub no_slip: NoSlipRaw,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTimeStep {
+    #[serde(default = "cfl")]
+    pub cfl: f64,
+    #[serde(default = "visc")]
+    pub viscous: f64,
+    #[serde(default = "force")]
+    pub force: f64,
+}
+
+fn cfl() -> f64 {
+    0.25
+}
+fn visc() -> f64 {
+    0.125
+}
+fn force() -> f64 {
+    0.25
+}
+
+impl Default for RawTimeStep {
+    fn default() -> Self {
+        Self {
+            cfl: cfl(),
+            viscous: visc(),
+            force: force(),
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStability {
+    #[serde(default = "max_density_error")]
+    pub max_density_error: f64,
+}
+
+fn max_density_error() -> f64 {
+    0.1
+}
+
+impl Default for RawStability {
+    fn default() -> Self {
+        Self {
+            max_density_error: max_density_error(),
+        }
+    }
+}
+
+/// A per-particle output array.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum Field {
+    Velocity,
+    Pressure,
+    Density,
+    Viscosity,
+    ShearRate,
+    Kind,
+    Id,
+}
+
+impl Field {
+    /// Every field, in output order.
+    pub const ALL: [Field; 7] = [
+        Field::Velocity,
+        Field::Pressure,
+        Field::Density,
+        Field::Viscosity,
+        Field::ShearRate,
+        Field::Kind,
+        Field::Id,
+    ];
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryOutput {
+    /// `boundary.vtu` once, at the start.
+    #[default]
+    Once,
+    /// Boundary particles in every frame, with their extrapolated pressure.
+    EveryFrame,
+    /// Not written.
+    None,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutput {
+    pub interval: Option<f64>,
+    pub times: Option<Vec<f64>>,
+    pub fields: Option<Vec<Field>>,
+    #[serde(default)]
+    pub boundary: BoundaryOutput,
+}

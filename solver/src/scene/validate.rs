@@ -1,0 +1,327 @@
+//! Turning a [`RawScene`] into a [`Scene`]: every physical and numerical rule, with messages that
+//! name the field and say what to do.
+
+use super::raw::{Axis, Field, NoSlipRaw, RawEos, RawGeometry, RawScene, RawViscosity};
+use super::{Geometry, OutputSpec, Scene, SceneError};
+use crate::material::{EquationOfState, ViscosityModel};
+use crate::math::{Real, Vec3};
+use crate::passes::boundary::NoSlip;
+use crate::timestep::TimeStepFactors;
+
+/// Delta of Morris et al. (1997): the density variation the sound speed must keep below.
+const DELTA: f64 = 0.01;
+
+struct Check<'a> {
+    file: &'a str,
+}
+
+impl Check<'_> {
+    fn fail(
+        &self,
+        field: &str,
+        value: impl std::fmt::Display,
+        rule: impl Into<String>,
+    ) -> SceneError {
+        SceneError::Invalid {
+            file: self.file.to_string(),
+            field: field.to_string(),
+            value: value.to_string(),
+            rule: rule.into(),
+        }
+    }
+
+    /// A finite, strictly positive number.
+    fn positive(&self, field: &str, v: f64, what: &str) -> Result<Real, SceneError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v as Real)
+        } else {
+            Err(self.fail(
+                field,
+                v,
+                format!("{what} must be a positive, finite number"),
+            ))
+        }
+    }
+
+    /// A finite number that is zero or positive.
+    fn non_negative(&self, field: &str, v: f64, what: &str) -> Result<Real, SceneError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v as Real)
+        } else {
+            Err(self.fail(field, v, format!("{what} must be zero or positive")))
+        }
+    }
+}
+
+pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
+    let ck = Check { file };
+    let dx = ck.positive("dx", raw.dx, "the particle spacing (m)")?;
+    let h_over_dx = ck.positive("h_over_dx", raw.h_over_dx, "the smoothing length ratio")?;
+    if !(0.9..=2.0).contains(&h_over_dx) {
+        return Err(ck.fail(
+            "h_over_dx",
+            h_over_dx,
+            "must lie in [0.9, 2.0]: below, the quintic kernel has too few neighbours; above, \
+             the cost grows as (h/dx)^3 for no gain",
+        ));
+    }
+    let h = dx * h_over_dx;
+    let support = 3.0 * h;
+    let t_end = ck.positive("t_end", raw.t_end, "the end time (s)")?;
+
+    let mut periodic = [false; 3];
+    for a in &raw.periodic {
+        periodic[match a {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        }] = true;
+    }
+
+    // Geometry, and the fluid's extents (for the sound-speed checks).
+    let (geometry, extents) = match raw.geometry {
+        RawGeometry::Pipe { radius, length } => {
+            let radius = ck.positive("geometry.radius", radius, "the pipe radius (m)")?;
+            let length = ck.positive("geometry.length", length, "the pipe length (m)")?;
+            if periodic != [false, false, true] {
+                return Err(ck.fail(
+                    "periodic",
+                    format!("{:?}", raw.periodic),
+                    "a pipe (geometry.kind = \"pipe\") has open ends: set \"periodic\": [\"z\"] \
+                     and only z",
+                ));
+            }
+            if radius < 2.0 * dx {
+                return Err(ck.fail(
+                    "dx",
+                    dx,
+                    format!(
+                        "the pipe radius {radius} m holds only {:.1} spacings; use dx <= radius / 4 \
+                         (radius / 8 for a useful result)",
+                        radius / dx
+                    ),
+                ));
+            }
+            if length < 2.0 * support - 1e-12 * length {
+                return Err(ck.fail(
+                    "geometry.length",
+                    length,
+                    format!(
+                        "the periodic length must be at least two kernel supports (6 h = {:.4e} m), \
+                         or a particle would meet two images of a neighbour",
+                        2.0 * support
+                    ),
+                ));
+            }
+            let ratio = length / dx;
+            if (ratio - ratio.round()).abs() > 1e-6 * ratio {
+                return Err(ck.fail(
+                    "dx",
+                    dx,
+                    format!(
+                        "the periodic length {length} m is {ratio:.4} spacings; it must be a whole \
+                         number: use dx = {:.6e}",
+                        length / ratio.round().max(1.0)
+                    ),
+                ));
+            }
+            (
+                Geometry::Pipe { radius, length },
+                [2.0 * radius, 2.0 * radius, length],
+            )
+        }
+    };
+
+    let rho0 = ck.positive(
+        "fluid.rho0",
+        raw.fluid.rho0,
+        "the reference density (kg/m^3)",
+    )?;
+    let viscosity = match raw.fluid.viscosity {
+        RawViscosity::Newtonian { nu } => ViscosityModel::Newtonian {
+            nu: ck.non_negative("fluid.viscosity.nu", nu, "the kinematic viscosity (m^2/s)")?,
+        },
+        RawViscosity::Cross { nu0, nu_inf, k, m } => {
+            let nu0 = ck.positive(
+                "fluid.viscosity.nu0",
+                nu0,
+                "the zero-shear viscosity (m^2/s)",
+            )?;
+            let nu_inf = ck.non_negative(
+                "fluid.viscosity.nu_inf",
+                nu_inf,
+                "the infinite-shear viscosity (m^2/s)",
+            )?;
+            if nu_inf > nu0 {
+                return Err(ck.fail(
+                    "fluid.viscosity.nu_inf",
+                    nu_inf,
+                    format!("a shear-thinning fluid needs nu_inf <= nu0 (= {nu0})"),
+                ));
+            }
+            let k = ck.non_negative("fluid.viscosity.k", k, "the Cross time constant (s)")?;
+            let m = ck.positive("fluid.viscosity.m", m, "the Cross rate index")?;
+            ViscosityModel::Cross { nu0, nu_inf, k, m }
+        }
+    };
+    let body_force = Vec3::new(
+        raw.body_force[0] as Real,
+        raw.body_force[1] as Real,
+        raw.body_force[2] as Real,
+    );
+    if !body_force.iter().all(|v| v.is_finite()) {
+        return Err(ck.fail(
+            "body_force",
+            format!("{:?}", raw.body_force),
+            "must be finite (m/s^2)",
+        ));
+    }
+
+    // Largest speed: given, or the free-fall speed over the fluid's largest extent.
+    let f = body_force.norm();
+    let l_max = extents.iter().cloned().fold(0.0, Real::max);
+    let u_ref = match raw.u_ref {
+        Some(u) => ck.positive("u_ref", u, "the reference speed (m/s)")?,
+        None => (2.0 * f * l_max).sqrt(),
+    };
+    let (eos, c) = match raw.eos {
+        RawEos::Linear { c } => {
+            let c = ck.positive("eos.c", c, "the speed of sound (m/s)")?;
+            (EquationOfState::Linear { rho0, c }, c)
+        }
+        RawEos::Quadratic { c } => {
+            let c = ck.positive("eos.c", c, "the speed of sound (m/s)")?;
+            (EquationOfState::Quadratic { rho0, c }, c)
+        }
+    };
+    let u_src = if raw.u_ref.is_some() {
+        "u_ref".to_string()
+    } else {
+        format!("the free-fall speed sqrt(2 |F| L) over L = {l_max:.3e} m")
+    };
+    if c < 10.0 * u_ref {
+        return Err(ck.fail(
+            "eos.c",
+            c,
+            format!(
+                "too small for Mach 0.1: it must be at least 10 x {u_ref:.3e} m/s ({u_src}); raise \
+                 eos.c to {:.3e}, or set u_ref if the flow is slower",
+                10.0 * u_ref
+            ),
+        ));
+    }
+    let c2 = c * c;
+    let l_min = extents.iter().cloned().fold(Real::INFINITY, Real::min);
+    let need_visc = viscosity.nu_max() * u_ref / (l_min * DELTA as Real);
+    let need_force = f * l_max / DELTA as Real;
+    if c2 < need_visc || c2 < need_force {
+        let need = need_visc.max(need_force).sqrt();
+        return Err(ck.fail(
+            "eos.c",
+            c,
+            format!(
+                "too small to keep density variations below 1 % (Morris et al. 1997: c^2 >= nu U / \
+                 (L delta) and c^2 >= F L / delta); raise eos.c to at least {need:.3e} m/s"
+            ),
+        ));
+    }
+
+    let ts = &raw.time_step;
+    let time_step = TimeStepFactors {
+        cfl: unit_factor(&ck, "time_step.cfl", ts.cfl)?,
+        viscous: unit_factor(&ck, "time_step.viscous", ts.viscous)?,
+        force: unit_factor(&ck, "time_step.force", ts.force)?,
+    };
+    let max_density_error = ck.positive(
+        "stability.max_density_error",
+        raw.stability.max_density_error,
+        "the density-error bound",
+    )?;
+
+    let out = raw.output;
+    let times = match (out.interval, out.times) {
+        (Some(_), Some(_)) => {
+            return Err(ck.fail(
+                "output",
+                "interval and times",
+                "give either output.interval or output.times, not both",
+            ))
+        }
+        (Some(iv), None) => {
+            let iv = ck.positive("output.interval", iv, "the output interval (s)")?;
+            let n = (t_end / iv - 1e-9).ceil().max(1.0) as usize;
+            if n > 100_000 {
+                return Err(ck.fail(
+                    "output.interval",
+                    iv,
+                    format!("gives {n} frames; at most 100000"),
+                ));
+            }
+            (1..=n).map(|i| (i as Real * iv).min(t_end)).collect()
+        }
+        (None, Some(ts)) => {
+            let mut last = 0.0;
+            for (i, &t) in ts.iter().enumerate() {
+                if !(t.is_finite() && t > last && t <= t_end as f64 * (1.0 + 1e-12)) {
+                    return Err(ck.fail(
+                        &format!("output.times.{i}"),
+                        t,
+                        format!("frame times must increase and lie in (0, t_end = {t_end}]"),
+                    ));
+                }
+                last = t;
+            }
+            let mut v: Vec<Real> = ts.iter().map(|&t| (t as Real).min(t_end)).collect();
+            if v.last().is_none_or(|&t| t < t_end) {
+                v.push(t_end);
+            }
+            v
+        }
+        (None, None) => (1..=20).map(|i| t_end * i as Real / 20.0).collect(),
+    };
+    let output = OutputSpec {
+        times,
+        fields: out.fields.unwrap_or_else(|| Field::ALL.to_vec()),
+        boundary: out.boundary,
+    };
+
+    Ok(Scene {
+        name: raw.name.unwrap_or_else(|| stem(file)),
+        description: raw.description.unwrap_or_default(),
+        source: file.to_string(),
+        dx,
+        h_over_dx,
+        t_end,
+        geometry,
+        periodic,
+        rho0,
+        viscosity,
+        eos,
+        body_force,
+        u_ref,
+        pressure_form: raw.momentum.pressure,
+        viscous_form: raw.momentum.viscosity,
+        no_slip: match raw.walls.no_slip {
+            NoSlipRaw::Ghost => NoSlip::Ghost,
+            NoSlipRaw::Zero => NoSlip::Zero,
+        },
+        time_step,
+        max_density_error,
+        output,
+    })
+}
+
+fn unit_factor(ck: &Check<'_>, field: &str, v: f64) -> Result<Real, SceneError> {
+    if v.is_finite() && v > 0.0 && v <= 1.0 {
+        Ok(v as Real)
+    } else {
+        Err(ck.fail(field, v, "a time-step factor must lie in (0, 1]"))
+    }
+}
+
+fn stem(file: &str) -> String {
+    std::path::Path::new(file)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scene".into())
+}

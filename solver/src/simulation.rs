@@ -1,0 +1,578 @@
+//! A running simulation: particles, neighbour grid, scratch space, and the step.
+
+use crate::error::SolverError;
+use crate::integrate::{self, StepStats};
+use crate::kernel::QuinticSpline;
+use crate::material::{EquationOfState, ViscosityModel};
+use crate::math::{vec3, Mat3, Real, Vec3};
+use crate::neighbors::{for_each_neighbour, CellGrid, CellList, MinImage, NoWrap, Wrap};
+use crate::particles::{kind, BoundarySet, FluidSet};
+use crate::passes::boundary::{self, FluidNear, WallState};
+use crate::passes::velocity_gradient::{self, ShearState};
+use crate::passes::{momentum, FluidView, StepContext, WallView};
+use crate::scene::{Field, Geometry, PressureForm, Scene, ViscousForm};
+use crate::timestep::{stable_dt, Limit};
+use rayon::prelude::*;
+use sprue_mesher::{boundary_layers, classify, Cavity, Lattice, NodeKind, Pipe};
+
+/// Which optional work a scene's step does, decided once before the time loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Features {
+    /// Shear rate and viscosity are evaluated every step (shear-dependent viscosity or stress form).
+    pub shear_in_step: bool,
+    /// The stress form is used: extra stress per particle, extrapolated to walls.
+    pub stress: bool,
+    /// The scene has boundary particles.
+    pub walls: bool,
+}
+
+/// Per-step scratch and derived fields, allocated once per scene.
+#[derive(Default)]
+struct Workspace {
+    pos_new: Vec<Vec3>,
+    vel_pred: Vec<Vec3>,
+    rho_pred: Vec<Real>,
+    acc: Vec<Vec3>,
+    drho: Vec<Real>,
+    acc_new: Vec<Vec3>,
+    drho_new: Vec<Real>,
+    p: Vec<Real>,
+    mu: Vec<Real>,
+    gdot: Vec<Real>,
+    tau: Vec<Mat3>,
+    wall_p: Vec<Real>,
+    wall_rho: Vec<Real>,
+    wall_v: Vec<Vec3>,
+    wall_wsum: Vec<Real>,
+    wall_tau: Vec<Mat3>,
+    tmp_v: Vec<Vec3>,
+    tmp_r: Vec<Real>,
+    tmp_u: Vec<u32>,
+}
+
+/// Periodic wrapping of the scene, resolved to a concrete type at each pass call.
+#[derive(Clone, Copy, Debug)]
+enum WrapKind {
+    None,
+    Periodic(MinImage),
+}
+
+/// A simulation of one scene.
+pub struct Simulation {
+    scene: Scene,
+    kernel: QuinticSpline,
+    features: Features,
+    grid: CellGrid,
+    grid_lo: Vec3,
+    period: Vec3,
+    wrap: WrapKind,
+    fluid: FluidSet,
+    boundary: BoundarySet,
+    fluid_cells: CellList,
+    boundary_cells: CellList,
+    ws: Workspace,
+    time: Real,
+    steps: u64,
+    dt: Real,
+    limit: Limit,
+    stats: StepStats,
+}
+
+impl Simulation {
+    /// Builds the particles of a scene (through the mesher) and evaluates the initial rates.
+    pub fn new(scene: Scene) -> Result<Self, SolverError> {
+        let dx = scene.dx as f64;
+        let layers = boundary_layers(scene.h_over_dx as f64);
+        let cavity: Box<dyn Cavity> = match scene.geometry {
+            Geometry::Pipe { radius, length } => Box::new(Pipe::new(radius as f64, length as f64)),
+        };
+        let (lo, hi) = cavity.bounds();
+        let lattice = Lattice::covering(lo, hi, dx, layers as f64 * dx, scene.periodic)?;
+        let nodes = classify(cavity.as_ref(), &lattice, layers)?;
+
+        let n = nodes.cavity.len();
+        let rho0 = scene.rho0;
+        let volume = (dx * dx * dx) as Real;
+        let fluid = FluidSet {
+            pos: nodes.cavity.iter().map(|&p| vec3(p)).collect(),
+            vel: vec![Vec3::zeros(); n],
+            rho: vec![rho0; n],
+            mass: vec![rho0 * volume; n],
+            id: (0..n as u32).collect(),
+        };
+        let mut boundary = BoundarySet {
+            pos: nodes.boundary.iter().map(|b| vec3(b.position)).collect(),
+            normal: nodes.boundary.iter().map(|b| vec3(b.normal)).collect(),
+            distance: nodes.boundary.iter().map(|b| b.distance as Real).collect(),
+            kind: nodes
+                .boundary
+                .iter()
+                .map(|b| match b.kind {
+                    NodeKind::Wall => kind::WALL,
+                    _ => kind::DUMMY,
+                })
+                .collect(),
+            id: (n as u32..(n + nodes.boundary.len()) as u32).collect(),
+            volume,
+        };
+
+        let kernel = QuinticSpline::new(scene.h());
+        let period = vec3(lattice.period());
+        let grid_lo = vec3(lattice.origin);
+        let grid_hi = grid_lo + vec3(lattice.dims.map(|d| d as f64 * dx));
+        let grid = CellGrid::new(grid_lo, grid_hi, kernel.support(), scene.periodic);
+        let mut boundary_cells = CellList::default();
+        if let Some(perm) = boundary_cells.sort(&grid, &boundary.pos) {
+            let perm = perm.to_vec();
+            boundary.permute(&perm);
+        }
+        let wrap = if scene.periodic.iter().any(|&p| p) {
+            WrapKind::Periodic(MinImage::new(period))
+        } else {
+            WrapKind::None
+        };
+        let stress = scene.viscous_form == ViscousForm::Stress;
+        let features = Features {
+            shear_in_step: stress || scene.viscosity.is_shear_dependent(),
+            stress,
+            walls: !boundary.is_empty(),
+        };
+        let nb = boundary.len();
+        let ws = Workspace {
+            pos_new: fluid.pos.clone(),
+            vel_pred: fluid.vel.clone(),
+            rho_pred: fluid.rho.clone(),
+            acc: vec![Vec3::zeros(); n],
+            drho: vec![0.0; n],
+            acc_new: vec![Vec3::zeros(); n],
+            drho_new: vec![0.0; n],
+            p: vec![0.0; n],
+            mu: vec![0.0; n],
+            gdot: vec![0.0; n],
+            tau: if stress {
+                vec![Mat3::zeros(); n]
+            } else {
+                Vec::new()
+            },
+            wall_p: vec![0.0; nb],
+            wall_rho: vec![rho0; nb],
+            wall_v: vec![Vec3::zeros(); nb],
+            wall_wsum: vec![0.0; nb],
+            wall_tau: if stress {
+                vec![Mat3::zeros(); nb]
+            } else {
+                Vec::new()
+            },
+            ..Default::default()
+        };
+        let mut sim = Self {
+            scene,
+            kernel,
+            features,
+            grid,
+            grid_lo,
+            period,
+            wrap,
+            fluid,
+            boundary,
+            fluid_cells: CellList::default(),
+            boundary_cells,
+            ws,
+            time: 0.0,
+            steps: 0,
+            dt: 0.0,
+            limit: Limit::Acoustic,
+            stats: StepStats::default(),
+        };
+        sim.sort_fluid();
+        sim.ws.vel_pred.copy_from_slice(&sim.fluid.vel);
+        sim.ws.rho_pred.copy_from_slice(&sim.fluid.rho);
+        sim.evaluate();
+        std::mem::swap(&mut sim.ws.acc, &mut sim.ws.acc_new);
+        std::mem::swap(&mut sim.ws.drho, &mut sim.ws.drho_new);
+        sim.stats.a_max = sim.ws.acc.iter().map(|a| a.norm()).fold(0.0, Real::max);
+        sim.update_dt();
+        Ok(sim)
+    }
+
+    /// Advances by one time step of at most `max_dt` (to land on output times).
+    ///
+    /// On an unstable step the state is left as it was before the step.
+    pub fn step(&mut self, max_dt: Real) -> Result<(), SolverError> {
+        let dt = self.dt.min(max_dt);
+        let ws = &mut self.ws;
+        let f = &self.fluid;
+        // 1. Drift: the end-of-step positions, wrapped into the periodic box.
+        integrate::drift(
+            dt,
+            &f.pos,
+            &f.vel,
+            &ws.acc,
+            self.grid_lo,
+            self.period,
+            &mut ws.pos_new,
+        );
+        // 2. Neighbour grid: counting sort of all particle arrays by the cell of the new position.
+        self.sort_fluid();
+        // 3. Predict velocity and density at the end of the step, for the rates.
+        let (f, ws) = (&self.fluid, &mut self.ws);
+        integrate::predict(
+            dt,
+            (&f.vel, &ws.acc),
+            (&f.rho, &ws.drho),
+            &mut ws.vel_pred,
+            &mut ws.rho_pred,
+        );
+        // 4. Rates: equation of state, walls, shear rate, momentum and continuity.
+        self.evaluate();
+        // 5. Final kick with the stability monitor; the old state is intact if it fails.
+        let (f, ws) = (&self.fluid, &mut self.ws);
+        let stats = integrate::correct(
+            dt,
+            &ws.pos_new,
+            (&f.vel, &ws.acc, &ws.acc_new),
+            (&f.rho, &ws.drho, &ws.drho_new),
+            &f.mass,
+            self.scene.rho0,
+            self.scene.max_density_error,
+            &mut ws.vel_pred,
+            &mut ws.rho_pred,
+        )
+        .map_err(|(i, quantity, value)| self.unstable(i, quantity, value, dt))?;
+        // 6. Commit the new state and advance time.
+        let (f, ws) = (&mut self.fluid, &mut self.ws);
+        std::mem::swap(&mut f.pos, &mut ws.pos_new);
+        std::mem::swap(&mut f.vel, &mut ws.vel_pred);
+        std::mem::swap(&mut f.rho, &mut ws.rho_pred);
+        std::mem::swap(&mut ws.acc, &mut ws.acc_new);
+        std::mem::swap(&mut ws.drho, &mut ws.drho_new);
+        self.stats = stats;
+        self.time += dt;
+        self.steps += 1;
+        self.update_dt();
+        Ok(())
+    }
+
+    /// Sorts the fluid by the cell of `pos_new` and reorders every per-particle array with it.
+    fn sort_fluid(&mut self) {
+        let Some(perm) = self.fluid_cells.sort(&self.grid, &self.ws.pos_new) else {
+            return;
+        };
+        use crate::neighbors::permute;
+        let (f, ws) = (&mut self.fluid, &mut self.ws);
+        for v in [&mut f.pos, &mut f.vel, &mut ws.pos_new, &mut ws.acc] {
+            permute(v, perm, &mut ws.tmp_v);
+        }
+        for v in [&mut f.rho, &mut f.mass, &mut ws.drho] {
+            permute(v, perm, &mut ws.tmp_r);
+        }
+        permute(&mut f.id, perm, &mut ws.tmp_u);
+    }
+
+    /// Evaluates the rates `acc_new`, `drho_new` at (`pos_new`, `vel_pred`, `rho_pred`).
+    fn evaluate(&mut self) {
+        match self.wrap {
+            WrapKind::None => self.evaluate_with(NoWrap),
+            WrapKind::Periodic(w) => self.evaluate_with(w),
+        }
+    }
+
+    fn evaluate_with<W: Wrap>(&mut self, wrap: W) {
+        let (scene, ws, feat) = (&self.scene, &mut self.ws, self.features);
+        let eos = scene.eos;
+        // Equation of state, and the viscosity where it does not depend on shear.
+        let constant_nu = (!feat.shear_in_step).then(|| scene.viscosity.nu(0.0));
+        ws.p.par_iter_mut()
+            .zip(ws.mu.par_iter_mut())
+            .zip(ws.rho_pred.par_iter())
+            .with_min_len(4096)
+            .for_each(|((p, mu), &rho)| {
+                *p = eos.pressure(rho);
+                if let Some(nu) = constant_nu {
+                    *mu = rho * nu;
+                }
+            });
+        let ctx = StepContext {
+            kernel: self.kernel,
+            grid: &self.grid,
+            fluid_start: &self.fluid_cells.start,
+            boundary_start: &self.boundary_cells.start,
+            wrap,
+            body_force: scene.body_force,
+        };
+        if feat.walls {
+            let near = FluidNear {
+                pos: &ws.pos_new,
+                vel: &ws.vel_pred,
+                rho: &ws.rho_pred,
+                p: &ws.p,
+            };
+            let out = WallState {
+                p: &mut ws.wall_p,
+                rho: &mut ws.wall_rho,
+                v_ghost: &mut ws.wall_v,
+                wsum: &mut ws.wall_wsum,
+            };
+            boundary::extrapolate(&ctx, &near, &self.boundary.pos, &eos, scene.no_slip, out);
+        }
+        let wall = WallView {
+            pos: &self.boundary.pos,
+            p: &ws.wall_p,
+            rho: &ws.wall_rho,
+            v_ghost: &ws.wall_v,
+            tau: &[],
+            volume: self.boundary.volume,
+        };
+        if feat.shear_in_step {
+            let fluid = FluidView {
+                pos: &ws.pos_new,
+                vel: &ws.vel_pred,
+                rho: &ws.rho_pred,
+                mass: &self.fluid.mass,
+                p: &ws.p,
+                mu: &[],
+                tau: &[],
+            };
+            let out = ShearState {
+                gdot: &mut ws.gdot,
+                mu: &mut ws.mu,
+                tau: &mut ws.tau,
+            };
+            velocity_gradient::compute(&ctx, &fluid, &wall, &scene.viscosity, out);
+        }
+        if feat.stress && feat.walls {
+            boundary::extrapolate_stress(
+                &ctx,
+                &ws.pos_new,
+                &ws.tau,
+                &self.boundary.pos,
+                &ws.wall_wsum,
+                &mut ws.wall_tau,
+            );
+        }
+        let wall = WallView {
+            pos: &self.boundary.pos,
+            p: &ws.wall_p,
+            rho: &ws.wall_rho,
+            v_ghost: &ws.wall_v,
+            tau: &ws.wall_tau,
+            volume: self.boundary.volume,
+        };
+        let fluid = FluidView {
+            pos: &ws.pos_new,
+            vel: &ws.vel_pred,
+            rho: &ws.rho_pred,
+            mass: &self.fluid.mass,
+            p: &ws.p,
+            mu: &ws.mu,
+            tau: &ws.tau,
+        };
+        let (acc, drho) = (&mut ws.acc_new, &mut ws.drho_new);
+        let consistent = scene.pressure_form == PressureForm::Consistent;
+        match (consistent, feat.stress) {
+            (false, false) => momentum::rates::<W, false, false>(&ctx, &fluid, &wall, acc, drho),
+            (false, true) => momentum::rates::<W, false, true>(&ctx, &fluid, &wall, acc, drho),
+            (true, false) => momentum::rates::<W, true, false>(&ctx, &fluid, &wall, acc, drho),
+            (true, true) => momentum::rates::<W, true, true>(&ctx, &fluid, &wall, acc, drho),
+        }
+    }
+
+    fn update_dt(&mut self) {
+        let (dt, limit) = stable_dt(
+            &self.scene.time_step,
+            self.kernel.h(),
+            self.scene.eos.sound_speed(),
+            self.stats.v_max,
+            self.scene.viscosity.nu_max(),
+            self.stats.a_max,
+        );
+        self.dt = dt;
+        self.limit = limit;
+    }
+
+    fn unstable(
+        &self,
+        i: usize,
+        quantity: crate::error::Quantity,
+        value: Real,
+        dt: Real,
+    ) -> SolverError {
+        let rule = match quantity {
+            crate::error::Quantity::Density => format!(
+                "|rho/rho0 - 1| must stay below stability.max_density_error = {}",
+                self.scene.max_density_error
+            ),
+            _ => "not a finite number".into(),
+        };
+        SolverError::Unstable {
+            step: self.steps + 1,
+            time: self.time + dt,
+            id: self.fluid.id[i],
+            position: self.fluid.pos[i],
+            quantity,
+            value,
+            rule,
+            last_good_step: self.steps,
+        }
+    }
+
+    /// Recomputes shear rate and viscosity for the current state, for output, when the step
+    /// does not compute them itself (a Newtonian scene with the Morris viscous form).
+    pub fn refresh_shear_rate(&mut self) {
+        if self.features.shear_in_step {
+            return;
+        }
+        match self.wrap {
+            WrapKind::None => self.refresh_with(NoWrap),
+            WrapKind::Periodic(w) => self.refresh_with(w),
+        }
+    }
+
+    fn refresh_with<W: Wrap>(&mut self, wrap: W) {
+        let ws = &mut self.ws;
+        let ctx = StepContext {
+            kernel: self.kernel,
+            grid: &self.grid,
+            fluid_start: &self.fluid_cells.start,
+            boundary_start: &self.boundary_cells.start,
+            wrap,
+            body_force: self.scene.body_force,
+        };
+        let wall = WallView {
+            pos: &self.boundary.pos,
+            p: &ws.wall_p,
+            rho: &ws.wall_rho,
+            v_ghost: &ws.wall_v,
+            tau: &[],
+            volume: self.boundary.volume,
+        };
+        let fluid = FluidView {
+            pos: &self.fluid.pos,
+            vel: &self.fluid.vel,
+            rho: &self.fluid.rho,
+            mass: &self.fluid.mass,
+            p: &ws.p,
+            mu: &[],
+            tau: &[],
+        };
+        let out = ShearState {
+            gdot: &mut ws.gdot,
+            mu: &mut ws.mu,
+            tau: &mut [],
+        };
+        velocity_gradient::compute(&ctx, &fluid, &wall, &self.scene.viscosity, out);
+    }
+
+    /// Mean number of neighbours (fluid and boundary, within the kernel support) per fluid particle.
+    pub fn mean_neighbours(&self) -> Real {
+        match self.wrap {
+            WrapKind::None => self.mean_neighbours_with(NoWrap),
+            WrapKind::Periodic(w) => self.mean_neighbours_with(w),
+        }
+    }
+
+    fn mean_neighbours_with<W: Wrap>(&self, wrap: W) -> Real {
+        if self.fluid.is_empty() {
+            return 0.0;
+        }
+        let s2 = self.kernel.support() * self.kernel.support();
+        let total: usize = (0..self.fluid.len())
+            .into_par_iter()
+            .map(|a| {
+                let xa = self.fluid.pos[a];
+                let st = self.grid.stencil(self.grid.coords(&xa));
+                let mut n = 0;
+                for_each_neighbour(
+                    wrap,
+                    &xa,
+                    &st,
+                    &self.fluid_cells.start,
+                    &self.fluid.pos,
+                    s2,
+                    |_, _, _| n += 1,
+                );
+                for_each_neighbour(
+                    wrap,
+                    &xa,
+                    &st,
+                    &self.boundary_cells.start,
+                    &self.boundary.pos,
+                    s2,
+                    |_, _, _| n += 1,
+                );
+                n
+            })
+            .sum();
+        total as Real / self.fluid.len() as Real
+    }
+
+    /// The scene being run.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    /// The fluid particles (cell-sorted; use `id` for identity).
+    pub fn fluid(&self) -> &FluidSet {
+        &self.fluid
+    }
+    /// The boundary particles.
+    pub fn boundary(&self) -> &BoundarySet {
+        &self.boundary
+    }
+    /// Simulated time, s.
+    pub fn time(&self) -> Real {
+        self.time
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// The next time step, s, and the limit that sets it.
+    pub fn next_dt(&self) -> (Real, Limit) {
+        (self.dt, self.limit)
+    }
+    /// Figures of the current state.
+    pub fn stats(&self) -> StepStats {
+        self.stats
+    }
+    /// Which optional passes the step runs.
+    pub fn features(&self) -> Features {
+        self.features
+    }
+    /// The smoothing kernel.
+    pub fn kernel(&self) -> &QuinticSpline {
+        &self.kernel
+    }
+    /// Shear rate of each fluid particle at the last evaluation (see [`Self::refresh_shear_rate`]), 1/s.
+    pub fn shear_rate(&self) -> &[Real] {
+        &self.ws.gdot
+    }
+    /// Dynamic viscosity of each fluid particle at the last evaluation, Pa s.
+    pub fn dynamic_viscosity(&self) -> &[Real] {
+        &self.ws.mu
+    }
+    /// Extrapolated pressure of each boundary particle at the last evaluation, Pa.
+    pub fn wall_pressure(&self) -> &[Real] {
+        &self.ws.wall_p
+    }
+    /// Density of each boundary particle at the last evaluation, kg/m^3.
+    pub fn wall_density(&self) -> &[Real] {
+        &self.ws.wall_rho
+    }
+    /// Number of boundary particles with fluid within their support at the last evaluation.
+    pub fn active_boundary(&self) -> usize {
+        self.ws.wall_wsum.iter().filter(|&&w| w > 0.0).count()
+    }
+    /// The equation of state.
+    pub fn eos(&self) -> EquationOfState {
+        self.scene.eos
+    }
+    /// The viscosity law.
+    pub fn viscosity(&self) -> ViscosityModel {
+        self.scene.viscosity
+    }
+    /// Whether `field` needs the shear rate pass at output time.
+    pub fn needs_shear_refresh(&self, fields: &[Field]) -> bool {
+        !self.features.shear_in_step
+            && (fields.contains(&Field::ShearRate) || fields.contains(&Field::Viscosity))
+    }
+}

@@ -1,0 +1,87 @@
+//! The adaptive time step (METHOD.md section 5), kept out of the passes.
+//!
+//! `dt = min( C_cfl h / (c + v_max), C_visc h^2 / nu_max, C_f sqrt(h / |f|_max) )`,
+//! re-evaluated every step from the state the step starts from.
+
+use crate::math::Real;
+
+/// Safety factors of the three time-step limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeStepFactors {
+    /// Acoustic (CFL) factor, default 0.25.
+    pub cfl: Real,
+    /// Viscous diffusion factor, default 0.125.
+    pub viscous: Real,
+    /// Body and pressure force factor, default 0.25.
+    pub force: Real,
+}
+
+impl Default for TimeStepFactors {
+    fn default() -> Self {
+        Self {
+            cfl: 0.25,
+            viscous: 0.125,
+            force: 0.25,
+        }
+    }
+}
+
+/// Which limit set the time step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Limit {
+    /// The sound speed and flow speed.
+    Acoustic,
+    /// Viscous diffusion.
+    Viscous,
+    /// The largest acceleration.
+    Force,
+}
+
+impl std::fmt::Display for Limit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Limit::Acoustic => "acoustic (CFL)",
+            Limit::Viscous => "viscous",
+            Limit::Force => "force",
+        })
+    }
+}
+
+/// The stable step for smoothing length `h`, sound speed `c`, largest speed `v_max`, largest
+/// kinematic viscosity `nu_max` and largest acceleration `a_max`, with the limit that set it.
+pub fn stable_dt(
+    f: &TimeStepFactors,
+    h: Real,
+    c: Real,
+    v_max: Real,
+    nu_max: Real,
+    a_max: Real,
+) -> (Real, Limit) {
+    let mut best = (f.cfl * h / (c + v_max), Limit::Acoustic);
+    if nu_max > 0.0 {
+        let v = f.viscous * h * h / nu_max;
+        if v < best.0 {
+            best = (v, Limit::Viscous);
+        }
+    }
+    if a_max > 0.0 {
+        let v = f.force * (h / a_max).sqrt();
+        if v < best.0 {
+            best = (v, Limit::Force);
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pipe_case_is_viscous_limited() {
+        // CASES.md case 1 at R/dx = 8: h = 1.25e-4, c = 0.01, nu = 1e-6.
+        let (dt, lim) = stable_dt(&TimeStepFactors::default(), 1.25e-4, 0.01, 0.0, 1e-6, 1e-4);
+        assert_eq!(lim, Limit::Viscous);
+        assert!((dt - 0.125 * 1.25e-4 * 1.25e-4 / 1e-6).abs() < 1e-15);
+    }
+}

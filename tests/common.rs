@@ -1,0 +1,57 @@
+//! Helpers shared by the end-to-end tests: loading the repository's scenes and comparing pipe
+//! flow frames with their references.
+
+use sprue::reference::{bin_errors, radial_bins};
+use sprue::run::{run, Progress, RunOptions};
+use sprue::{Scene, Simulation};
+use std::path::PathBuf;
+
+/// Path of a file in the repository's `molds/` folder.
+pub fn mold(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../molds")
+        .join(name)
+}
+
+/// Loads a scene of `molds/` with overrides.
+pub fn scene(name: &str, overrides: &[&str]) -> Scene {
+    let ov: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Scene::load(&mold(name), &ov).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// One frame's error against a reference: time, L_inf and L2 relative to `scale`.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameError {
+    /// Frame time, s.
+    pub t: f64,
+    /// Largest bin error over `scale`.
+    pub linf: f64,
+    /// RMS bin error over `scale`.
+    pub l2: f64,
+}
+
+/// Runs a pipe scene without output and compares every frame after t = 0 with
+/// `reference(r, t)`, bins of width dx.
+pub fn pipe_errors(
+    scene: Scene,
+    scale: f64,
+    reference: impl Fn(f64, f64) -> f64,
+) -> Vec<FrameError> {
+    let dx = scene.dx as f64;
+    let opts = RunOptions {
+        out_dir: None,
+        progress: Progress::Quiet,
+    };
+    let mut errs = Vec::new();
+    run(scene, &opts, |sim: &Simulation| {
+        let t = sim.time() as f64;
+        if t > 0.0 {
+            let f = sim.fluid();
+            let bins = radial_bins(&f.pos, &f.vel, dx, |r| reference(r, t));
+            let (linf, l2) = bin_errors(&bins, scale);
+            errs.push(FrameError { t, linf, l2 });
+        }
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    errs
+}
