@@ -1,6 +1,9 @@
 //! Helpers shared by the end-to-end tests: loading the repository's scenes and comparing pipe
 //! flow frames with their references.
 
+// Casts from `Real` are no-ops in the f64 build, needed with sprue's f32 feature.
+#![allow(clippy::unnecessary_cast)]
+
 use sprue::reference::{bin_errors, radial_bins};
 use sprue::run::{run, Progress, RunOptions};
 use sprue::{Scene, Simulation};

@@ -114,7 +114,7 @@ pub fn correct(
                     Some((i, Quantity::Position, pos_new[i].norm()))
                 } else if !speed2.is_finite() {
                     Some((i, Quantity::Velocity, speed2.sqrt()))
-                } else if !(derr <= max_density_error) {
+                } else if derr.is_nan() || derr > max_density_error {
                     Some((i, Quantity::Density, *r))
                 } else {
                     None

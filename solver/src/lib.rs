@@ -7,6 +7,8 @@
 //! Data flows one way: [`scene`] (what to run) -> the mesher (particles) -> [`Simulation`]
 //! (steps) -> [`io`] (frames, series, summary). [`run::run`] drives a whole scene.
 #![warn(missing_docs)]
+// Casts between `Real` and f64 are no-ops in the default f64 build but needed with `--features f32`.
+#![allow(clippy::unnecessary_cast)]
 
 pub mod cli;
 pub mod error;

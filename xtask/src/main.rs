@@ -1,1 +1,41 @@
-fn main() {}
+//! `cargo xtask`: the project's own tasks (validation suite; benchmarks and mold generation to come).
+//!
+//! Follows rust-analyzer's xtask: arguments parsed by hand, the working directory moved to the
+//! workspace root, one file per subcommand.
+
+mod plot;
+mod report;
+mod validate;
+
+use std::path::PathBuf;
+
+const USAGE: &str = "\
+usage: cargo xtask <task> [options]
+
+tasks:
+  validate [SUITE...] [--full]   run validation suites against closed-form solutions and write
+                                 target/validation/<suite>/report.md with SVG plots; exits
+                                 non-zero when a case misses its bound.
+                                 suites: poiseuille (default: all)
+                                 --full  add the fine resolutions (R/dx = 24, 32)
+";
+
+fn main() -> anyhow::Result<()> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask sits in the workspace")
+        .to_path_buf();
+    std::env::set_current_dir(&root)?;
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("validate") => validate::main(&args[1..]),
+        Some("help") | Some("--help") | Some("-h") | None => {
+            print!("{USAGE}");
+            Ok(())
+        }
+        Some(other) => {
+            eprint!("unknown task `{other}`\n\n{USAGE}");
+            std::process::exit(2)
+        }
+    }
+}

@@ -76,3 +76,46 @@ pub struct WallView<'a> {
     /// Volume of a boundary particle, m^3.
     pub volume: Real,
 }
+
+/// Small particle clouds for the passes' unit tests.
+#[cfg(test)]
+pub(crate) mod testing {
+    use crate::math::{Real, Vec3};
+    use crate::neighbors::{CellGrid, CellList};
+
+    /// Cell-sorted positions with their grid and cell ranges, and an empty boundary.
+    pub struct Cloud {
+        pub pos: Vec<Vec3>,
+        pub grid: CellGrid,
+        pub cells: CellList,
+        pub no_boundary: Vec<u32>,
+    }
+
+    impl Cloud {
+        /// Sorts `pos` into a grid over its bounding box with cells of `support`.
+        pub fn new(mut pos: Vec<Vec3>, support: Real) -> Self {
+            let lo = pos.iter().fold(Vec3::repeat(Real::MAX), |a, p| a.inf(p));
+            let hi = pos.iter().fold(Vec3::repeat(Real::MIN), |a, p| a.sup(p));
+            let grid = CellGrid::new(lo, hi, support, [false; 3]);
+            let mut cells = CellList::default();
+            if let Some(perm) = cells.sort(&grid, &pos) {
+                pos = perm.iter().map(|&i| pos[i as usize]).collect();
+            }
+            let no_boundary = vec![0; grid.n_cells() + 1];
+            Self {
+                pos,
+                grid,
+                cells,
+                no_boundary,
+            }
+        }
+    }
+
+    /// A deterministic pseudo-random number in [0, 1).
+    pub fn rnd(seed: &mut u64) -> Real {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*seed >> 11) as f64 / (1u64 << 53) as f64) as Real
+    }
+}

@@ -109,3 +109,79 @@ pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool>(
             *drho_a = dr;
         });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::QuinticSpline;
+    use crate::math::Mat3;
+    use crate::neighbors::NoWrap;
+    use crate::passes::testing::{rnd, Cloud};
+
+    /// Total momentum change sum_a m_a dv_a/dt of a disordered cloud, over sum_a m_a |dv_a/dt|.
+    fn momentum_imbalance<const CONSISTENT: bool, const STRESS: bool>() -> Real {
+        let mut seed = 7;
+        let h = 1.0;
+        let pos: Vec<Vec3> = (0..1500)
+            .map(|_| Vec3::new(rnd(&mut seed), rnd(&mut seed), rnd(&mut seed)) * 8.0)
+            .collect();
+        let cloud = Cloud::new(pos, 3.0 * h);
+        let n = cloud.pos.len();
+        let vel: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(rnd(&mut seed), rnd(&mut seed), rnd(&mut seed)))
+            .collect();
+        let rho: Vec<Real> = (0..n).map(|_| 1000.0 + 20.0 * rnd(&mut seed)).collect();
+        let mass: Vec<Real> = (0..n).map(|_| 1.0 + 0.1 * rnd(&mut seed)).collect();
+        let p: Vec<Real> = (0..n).map(|_| 50.0 * rnd(&mut seed)).collect();
+        let mu: Vec<Real> = (0..n).map(|_| 0.1 + rnd(&mut seed)).collect();
+        let tau: Vec<Mat3> = (0..n)
+            .map(|_| {
+                let m = Mat3::from_fn(|_, _| rnd(&mut seed) - 0.5);
+                m + m.transpose()
+            })
+            .collect();
+        let ctx = StepContext {
+            kernel: QuinticSpline::new(h),
+            grid: &cloud.grid,
+            fluid_start: &cloud.cells.start,
+            boundary_start: &cloud.no_boundary,
+            wrap: NoWrap,
+            body_force: Vec3::zeros(),
+        };
+        let fluid = FluidView {
+            pos: &cloud.pos,
+            vel: &vel,
+            rho: &rho,
+            mass: &mass,
+            p: &p,
+            mu: &mu,
+            tau: &tau,
+        };
+        let wall = WallView {
+            pos: &[],
+            p: &[],
+            rho: &[],
+            v_ghost: &[],
+            tau: &[],
+            volume: 1.0,
+        };
+        let mut acc = vec![Vec3::zeros(); n];
+        let mut drho = vec![0.0; n];
+        rates::<NoWrap, CONSISTENT, STRESS>(&ctx, &fluid, &wall, &mut acc, &mut drho);
+        let total: Vec3 = acc.iter().zip(&mass).map(|(a, m)| a * *m).sum();
+        let scale: Real = acc.iter().zip(&mass).map(|(a, m)| a.norm() * m).sum();
+        total.norm() / scale
+    }
+
+    #[test]
+    fn symmetric_forms_conserve_momentum() {
+        let morris = momentum_imbalance::<false, false>();
+        let stress = momentum_imbalance::<false, true>();
+        let consistent = momentum_imbalance::<true, false>();
+        println!("momentum imbalance: symmetric+Morris {morris:.2e}, symmetric+stress {stress:.2e}, consistent {consistent:.2e}");
+        assert!(morris < 1e-12, "{morris}");
+        assert!(stress < 1e-12, "{stress}");
+        // The consistent pressure gradient trades conservation for blindness to a uniform pressure.
+        assert!(consistent > 1e-6, "{consistent}");
+    }
+}

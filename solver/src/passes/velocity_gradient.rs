@@ -115,3 +115,84 @@ mod tests {
         assert!(shear_rate(&deviatoric_strain_rate(&dil)).abs() < 1e-12);
     }
 }
+
+#[cfg(test)]
+mod lattice_tests {
+    use super::*;
+    use crate::kernel::QuinticSpline;
+    use crate::math::Vec3;
+    use crate::neighbors::NoWrap;
+    use crate::passes::testing::Cloud;
+
+    /// On a full lattice (h = dx), the SPH shear rate of v = (gamma y, 0, 0) at particles a full
+    /// support away from the lattice edge equals gamma to the lattice-sum error of the kernel.
+    #[test]
+    fn sph_shear_rate_of_simple_shear_on_a_lattice() {
+        let (dx, n) = (1.0, 12);
+        let mut pos = Vec::new();
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    pos.push(Vec3::new(i as Real, j as Real, k as Real) * dx);
+                }
+            }
+        }
+        let cloud = Cloud::new(pos, 3.0 * dx);
+        let np = cloud.pos.len();
+        let gamma = 4.0;
+        let vel: Vec<Vec3> = cloud
+            .pos
+            .iter()
+            .map(|p| Vec3::new(gamma * p.y, 0.0, 0.0))
+            .collect();
+        let rho = vec![1000.0; np];
+        let mass = vec![1000.0 * dx * dx * dx; np];
+        let ctx = StepContext {
+            kernel: QuinticSpline::new(dx),
+            grid: &cloud.grid,
+            fluid_start: &cloud.cells.start,
+            boundary_start: &cloud.no_boundary,
+            wrap: NoWrap,
+            body_force: Vec3::zeros(),
+        };
+        let fluid = FluidView {
+            pos: &cloud.pos,
+            vel: &vel,
+            rho: &rho,
+            mass: &mass,
+            p: &[],
+            mu: &[],
+            tau: &[],
+        };
+        let wall = WallView {
+            pos: &[],
+            p: &[],
+            rho: &[],
+            v_ghost: &[],
+            tau: &[],
+            volume: 1.0,
+        };
+        let (mut gdot, mut mu) = (vec![0.0; np], vec![0.0; np]);
+        let model = ViscosityModel::Newtonian { nu: 1e-3 };
+        compute(
+            &ctx,
+            &fluid,
+            &wall,
+            &model,
+            ShearState {
+                gdot: &mut gdot,
+                mu: &mut mu,
+                tau: &mut [],
+            },
+        );
+        let mut worst: Real = 0.0;
+        for (p, g) in cloud.pos.iter().zip(&gdot) {
+            if p.iter().all(|&c| (3.0..=(n as Real - 4.0)).contains(&c)) {
+                worst = worst.max((g / gamma - 1.0).abs());
+            }
+        }
+        // Measured 1.001e-3: exactly the 0.1 % lattice-sum error of the kernel (kernel.rs).
+        println!("interior shear rate error on the lattice: {worst:.3e}");
+        assert!(worst < 1.5e-3, "{worst}");
+    }
+}

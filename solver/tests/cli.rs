@@ -1,0 +1,116 @@
+//! The `sprue` binary end to end: `run` writes every promised output file, `check` reports the
+//! cost, bad input exits non-zero with a message.
+
+use std::path::Path;
+use std::process::Command;
+
+fn sprue(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_sprue"))
+        .args(args)
+        .output()
+        .expect("sprue runs")
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("sprue-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn run_writes_frames_collection_series_and_summary() {
+    let out = temp_dir("run");
+    let o = sprue(&[
+        "run",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "t_end=0.02",
+        "--set",
+        "output.times=[0.01, 0.02]",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("ns per particle per step"), "{stdout}");
+    // Frames at t = 0, 0.01, 0.02, listed in the collection with their times.
+    for f in [
+        "frames/frame_0000.vtu",
+        "frames/frame_0002.vtu",
+        "boundary.vtu",
+        "series.csv",
+    ] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    let pvd = std::fs::read_to_string(out.join("particles.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 3, "{pvd}");
+    assert!(pvd.contains("timestep=\"2e-2\""), "{pvd}");
+    // The frame is a VTK XML unstructured grid with the promised point arrays.
+    let vtk = vtkio::Vtk::import(out.join("frames/frame_0002.vtu")).expect("vtkio reads the frame");
+    let vtkio::model::DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
+        panic!("not an unstructured grid")
+    };
+    let vtkio::model::Piece::Inline(piece) = &pieces[0] else {
+        panic!("not inline")
+    };
+    assert_eq!(piece.num_points(), 1664);
+    let names: Vec<&str> = piece.data.point.iter().map(|a| a.name()).collect();
+    for want in [
+        "velocity",
+        "pressure",
+        "density",
+        "viscosity",
+        "shear_rate",
+        "kind",
+        "id",
+    ] {
+        assert!(names.contains(&want), "{want} missing from {names:?}");
+    }
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    assert_eq!(series.lines().count(), 4, "{series}");
+    assert!(series.starts_with("t_s,dt_s,steps,kinetic_energy_j,max_speed_m_s,max_density_error"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["schema"], "sprue.summary/1");
+    assert_eq!(summary["status"], "completed");
+    assert_eq!(summary["particles"]["fluid"], 1664);
+    assert!(summary["ns_per_particle_step"].as_f64().unwrap() > 0.0);
+    assert!(summary["mean_neighbours"].as_f64().unwrap() > 50.0);
+    assert!(summary["steps"].as_u64().unwrap() >= 10);
+    // No temporary files are left behind.
+    for e in std::fs::read_dir(&out).unwrap() {
+        let name = e.unwrap().file_name();
+        assert!(!name.to_string_lossy().ends_with(".tmp"), "{name:?}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn check_prints_counts_dt_and_estimate() {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../molds/poiseuille_cross.json");
+    let o = sprue(&["check", scene.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = String::from_utf8_lossy(&o.stdout);
+    for want in [
+        "1664 fluid",
+        "first dt",
+        "viscous limit",
+        "steps",
+        "estimate",
+    ] {
+        assert!(s.contains(want), "{want:?} missing from\n{s}");
+    }
+}
+
+#[test]
+fn bad_scene_exits_non_zero_with_the_field() {
+    let o = sprue(&["check", "--set", "fluid.viscosity.nu=-1"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("fluid.viscosity.nu") && err.contains("zero or positive"),
+        "{err}"
+    );
+    let o = sprue(&["run", "/no/such/scene.json"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/no/such/scene.json"));
+}

@@ -1,0 +1,145 @@
+//! Bad scene input is refused with a message naming the file, the field and the rule.
+
+use sprue::Scene;
+
+const GOOD: &str = include_str!("../molds/poiseuille.json");
+
+/// Loads the Newtonian pipe scene with overrides and returns the error message.
+fn error_with(overrides: &[&str]) -> String {
+    let ov: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    match Scene::from_json(GOOD, "poiseuille.json", &ov) {
+        Ok(_) => panic!("{overrides:?} was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_mentions(msg: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(msg.contains(p), "message {msg:?} does not mention {p:?}");
+    }
+}
+
+#[test]
+fn the_good_scene_loads() {
+    let s = Scene::from_json(GOOD, "poiseuille.json", &[]).unwrap();
+    assert_eq!(s.dx, 1.25e-4);
+    assert_eq!(s.output.times, vec![0.05, 0.1, 0.2, 0.5, 1.0]);
+}
+
+#[test]
+fn misspelt_field_is_named_with_its_path() {
+    let msg = error_with(&["fluid.rho_0=1000"]);
+    assert_mentions(
+        &msg,
+        &["poiseuille.json", "fluid", "unknown field `rho_0`", "rho0"],
+    );
+    let msg = error_with(&["dxx=1e-4"]);
+    assert_mentions(&msg, &["unknown field `dxx`"]);
+}
+
+#[test]
+fn unknown_model_field_is_refused() {
+    let msg = error_with(&["fluid.viscosity.nu_0=1e-6"]);
+    assert_mentions(&msg, &["fluid.viscosity", "unknown field `nu_0`"]);
+}
+
+#[test]
+fn wrong_type_is_named() {
+    let msg = error_with(&["t_end=\"long\""]);
+    assert_mentions(&msg, &["field `t_end`", "invalid type"]);
+    let msg = error_with(&["body_force=[0, 1]"]);
+    assert_mentions(&msg, &["body_force"]);
+}
+
+#[test]
+fn negative_viscosity_is_refused() {
+    let msg = error_with(&["fluid.viscosity.nu=-1e-6"]);
+    assert_mentions(
+        &msg,
+        &[
+            "poiseuille.json",
+            "fluid.viscosity.nu",
+            "-0.000001",
+            "zero or positive",
+        ],
+    );
+}
+
+#[test]
+fn cross_needs_nu_inf_below_nu0() {
+    let msg = error_with(&[
+        "fluid.viscosity={\"model\":\"cross\",\"nu0\":1e-6,\"nu_inf\":1e-5,\"k\":1,\"m\":1}",
+    ]);
+    assert_mentions(&msg, &["fluid.viscosity.nu_inf", "nu_inf <= nu0"]);
+}
+
+#[test]
+fn dx_larger_than_the_domain_is_refused() {
+    let msg = error_with(&["dx=0.002"]);
+    assert_mentions(&msg, &["field `dx`", "spacings", "radius"]);
+}
+
+#[test]
+fn dx_must_divide_the_period() {
+    let msg = error_with(&["dx=1.3e-4"]);
+    assert_mentions(&msg, &["field `dx`", "whole", "use dx ="]);
+}
+
+#[test]
+fn sound_speed_too_small_for_mach_0_1() {
+    let msg = error_with(&["eos.c=1e-4"]);
+    assert_mentions(&msg, &["field `eos.c`", "Mach 0.1", "raise eos.c"]);
+}
+
+#[test]
+fn pipe_needs_periodic_z() {
+    let msg = error_with(&["periodic=[]"]);
+    assert_mentions(&msg, &["field `periodic`", "open ends"]);
+}
+
+#[test]
+fn output_times_must_lie_in_the_run() {
+    let msg = error_with(&["output.times=[0.5, 0.2]"]);
+    assert_mentions(&msg, &["output.times.1", "increase"]);
+    let msg = error_with(&["output.interval=0.1"]);
+    assert_mentions(&msg, &["either output.interval or output.times"]);
+}
+
+#[test]
+fn non_positive_end_time_is_refused() {
+    let msg = error_with(&["t_end=0"]);
+    assert_mentions(&msg, &["field `t_end`", "positive"]);
+}
+
+#[test]
+fn unknown_enum_value_lists_the_choices() {
+    let msg = error_with(&["momentum.pressure=\"magic\""]);
+    assert_mentions(
+        &msg,
+        &["momentum.pressure", "unknown variant `magic`", "consistent"],
+    );
+}
+
+#[test]
+fn bad_override_syntax() {
+    let msg = error_with(&["dx"]);
+    assert_mentions(&msg, &["--set dx", "KEY=VALUE"]);
+    let msg = error_with(&["dx.x=1"]);
+    assert_mentions(&msg, &["--set dx.x", "not an object"]);
+}
+
+#[test]
+fn broken_json_gives_line_and_column() {
+    let err = Scene::from_json("{\n  \"dx\": 1e-4,\n  oops\n}", "broken.json", &[]).unwrap_err();
+    let msg = err.to_string();
+    assert_mentions(&msg, &["broken.json", "line 3"]);
+}
+
+#[test]
+fn missing_file_is_named() {
+    let err = Scene::load(std::path::Path::new("/nonexistent/scene.json"), &[]).unwrap_err();
+    assert_mentions(
+        &err.to_string(),
+        &["/nonexistent/scene.json", "cannot read"],
+    );
+}

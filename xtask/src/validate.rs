@@ -1,0 +1,69 @@
+//! `cargo xtask validate`: runs the validation suites, writes their reports and
+//! `target/xtask/validate.json`, and fails when a case misses its bound.
+
+mod poiseuille;
+
+use crate::report;
+use std::path::Path;
+
+/// What a suite found.
+pub struct Outcome {
+    /// Suite name.
+    pub suite: &'static str,
+    /// Bound checks: (description, passed).
+    pub checks: Vec<(String, bool)>,
+    /// Machine-readable results.
+    pub results: serde_json::Value,
+}
+
+const SUITES: &[&str] = &["poiseuille"];
+
+pub fn main(args: &[String]) -> anyhow::Result<()> {
+    let full = args.iter().any(|a| a == "--full");
+    let mut suites: Vec<&str> = args
+        .iter()
+        .filter(|a| !a.starts_with("--"))
+        .map(String::as_str)
+        .collect();
+    if suites.is_empty() {
+        suites = SUITES.to_vec();
+    }
+    let mut outcomes = Vec::new();
+    for s in suites {
+        let out = match s {
+            "poiseuille" => poiseuille::run(full)?,
+            other => anyhow::bail!("unknown suite `{other}`; suites: {}", SUITES.join(", ")),
+        };
+        outcomes.push(out);
+    }
+    let mut failed = 0;
+    println!("\nbound checks:");
+    for o in &outcomes {
+        for (what, ok) in &o.checks {
+            println!(
+                "  [{}] {}: {what}",
+                if *ok { "pass" } else { "FAIL" },
+                o.suite
+            );
+            failed += usize::from(!ok);
+        }
+    }
+    let json = serde_json::json!({
+        "provenance": report::provenance(),
+        "full": full,
+        "suites": outcomes.iter().map(|o| serde_json::json!({
+            "suite": o.suite,
+            "checks": o.checks.iter().map(|(w, ok)| serde_json::json!({"check": w, "passed": ok})).collect::<Vec<_>>(),
+            "results": o.results,
+        })).collect::<Vec<_>>(),
+    });
+    report::write(
+        Path::new("target/xtask/validate.json"),
+        &serde_json::to_string_pretty(&json)?,
+    )?;
+    println!("results: target/xtask/validate.json; reports: target/validation/<suite>/report.md");
+    if failed > 0 {
+        anyhow::bail!("{failed} bound check(s) failed");
+    }
+    Ok(())
+}
