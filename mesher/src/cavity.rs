@@ -21,6 +21,18 @@ pub trait Cavity: Sync {
 
     /// Signed distance and outward normal at the surface point nearest to `p`.
     fn surface_point(&self, p: [f64; 3]) -> SurfacePoint;
+
+    /// Inside test of the lattice nodes `(xs[i], y, z)` of one row along x. The default asks
+    /// [`Self::surface_point`] node by node; a mesh answers a whole row with one ray.
+    fn inside_row(&self, y: f64, z: f64, xs: &[f64], out: &mut [bool]) {
+        for (x, o) in xs.iter().zip(out.iter_mut()) {
+            *o = self.surface_point([*x, y, z]).distance < 0.0;
+        }
+    }
+
+    /// Called with the surface point of each node that [`Self::inside_row`] found outside, so
+    /// a cavity whose distance sign comes from another test can count disagreements.
+    fn note_outside_query(&self, _sp: &SurfacePoint) {}
 }
 
 /// A straight pipe of circular cross-section along z, open at both ends (periodic flow).

@@ -5,12 +5,14 @@ use rayon::prelude::*;
 
 /// Classifies every node of `lattice` against `cavity`.
 ///
-/// A node with negative signed distance is a cavity node; one at distance `d` in `[0, dx)` is a
-/// wall node, in `[dx, layers dx)` a dummy node; farther nodes are dropped. `layers` is the
-/// number of boundary layers, [`crate::boundary_layers`] for the kernel in use.
+/// 1. Inside test, one lattice row along x at a time ([`Cavity::inside_row`]: one ray per row
+///    for a mesh), rows in parallel: the cavity nodes.
+/// 2. The band: outside nodes within `layers` lattice steps (in every axis) of a cavity node,
+///    found by dilating the cavity mask; only these can lie within a kernel support of fluid.
+/// 3. Distance and normal ([`Cavity::surface_point`]) for band nodes only: a node at distance
+///    `d` in `[0, dx)` is a wall node, in `[dx, layers dx)` a dummy node; farther ones are dropped.
 ///
-/// Each z-slab of the lattice is classified in parallel; the result is in lattice order, so it
-/// does not depend on the number of threads.
+/// The result is in lattice order (x fastest), independent of the number of threads.
 pub fn classify(
     cavity: &dyn Cavity,
     lattice: &Lattice,
@@ -19,6 +21,24 @@ pub fn classify(
     let dx = lattice.dx;
     let reach = layers as f64 * dx;
     let [nx, ny, nz] = lattice.dims;
+    let xs: Vec<f64> = (0..nx).map(|i| lattice.node(i, 0, 0)[0]).collect();
+    // 1. Inside mask, row by row.
+    let mut inside = vec![false; lattice.len()];
+    inside
+        .par_chunks_mut(nx)
+        .enumerate()
+        .for_each(|(row, out)| {
+            let (j, k) = (row % ny, row / ny);
+            let p = lattice.node(0, j, k);
+            cavity.inside_row(p[1], p[2], &xs, out);
+        });
+    // 2. Band: dilate the mask by `layers` along each axis in turn.
+    let mut band: Vec<u8> = inside.iter().map(|&b| u8::from(b)).collect();
+    for axis in 0..3 {
+        band = dilate(&band, lattice, axis, layers);
+    }
+    // 3. Classify, z-slab by z-slab.
+    let slab = nx * ny;
     let slabs: Vec<(Vec<[f64; 3]>, Vec<BoundaryNode>)> = (0..nz)
         .into_par_iter()
         .map(|k| {
@@ -26,12 +46,20 @@ pub fn classify(
             let mut bnd = Vec::new();
             for j in 0..ny {
                 for i in 0..nx {
+                    let idx = i + nx * j + slab * k;
                     let p = lattice.node(i, j, k);
-                    let sp = cavity.surface_point(p);
-                    if sp.distance < 0.0 {
+                    if inside[idx] {
                         cav.push(p);
-                    } else if sp.distance < reach {
-                        let kind = if sp.distance < dx {
+                        continue;
+                    }
+                    if band[idx] == 0 {
+                        continue;
+                    }
+                    let sp = cavity.surface_point(p);
+                    cavity.note_outside_query(&sp);
+                    let d = sp.distance.abs();
+                    if d < reach {
+                        let kind = if d < dx {
                             NodeKind::Wall
                         } else {
                             NodeKind::Dummy
@@ -39,7 +67,7 @@ pub fn classify(
                         bnd.push(BoundaryNode {
                             position: p,
                             normal: sp.normal,
-                            distance: sp.distance,
+                            distance: d,
                             kind,
                         });
                     }
@@ -63,6 +91,36 @@ pub fn classify(
         });
     }
     Ok(out)
+}
+
+/// Max filter of radius `r` lattice steps along `axis` (wrapping on a periodic axis).
+fn dilate(mask: &[u8], lattice: &Lattice, axis: usize, r: usize) -> Vec<u8> {
+    let dims = lattice.dims;
+    let stride = [1, dims[0], dims[0] * dims[1]][axis];
+    let n = dims[axis] as isize;
+    let periodic = lattice.periodic[axis];
+    let mut out = vec![0u8; mask.len()];
+    out.par_chunks_mut(dims[0])
+        .enumerate()
+        .for_each(|(row, line)| {
+            let (j, k) = (row % dims[1], row / dims[1]);
+            for (i, o) in line.iter_mut().enumerate() {
+                let idx = i + dims[0] * (j + dims[1] * k);
+                let c = [i, j, k][axis] as isize;
+                let mut v = 0;
+                for d in -(r as isize)..=(r as isize) {
+                    let mut cc = c + d;
+                    if periodic {
+                        cc = cc.rem_euclid(n);
+                    } else if cc < 0 || cc >= n {
+                        continue;
+                    }
+                    v |= mask[(idx as isize + (cc - c) * stride as isize) as usize];
+                }
+                *o = v;
+            }
+        });
+    out
 }
 
 #[cfg(test)]

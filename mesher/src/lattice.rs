@@ -49,10 +49,12 @@ impl Lattice {
                 origin[a] = lo[a];
                 dims[a] = n as usize;
             } else {
-                // Round the padded length up to whole spacings and centre the lattice on the box,
-                // so that a symmetric cavity gets a symmetric lattice.
+                // Start the lattice one margin below the box, so that a face on the box's lower
+                // side lies exactly halfway between two node layers (CAD faces are mostly
+                // axis-aligned); a box whose length is a whole number of spacings then gets
+                // whole layers, and a symmetric one a symmetric lattice.
                 let n = ((len + 2.0 * margin) / dx - 1e-9).ceil().max(1.0);
-                origin[a] = 0.5 * (lo[a] + hi[a]) - 0.5 * n * dx;
+                origin[a] = lo[a] - margin;
                 dims[a] = n as usize;
             }
         }

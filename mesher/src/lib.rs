@@ -5,21 +5,27 @@
 //! to the kernel support), the *enhanced* wall treatment of Xu et al. (CMAME 2013). Each boundary
 //! node carries its outward normal and its distance to the surface, from parry's point queries.
 //!
-//! Data flows one way: geometry ([`Cavity`]) and a [`Lattice`] go in, [`ParticleLayers`] come
-//! out; nothing here knows about the solver.
+//! Data flows one way: geometry (a [`Cavity`]: an analytic [`Pipe`], or a [`MeshCavity`] from
+//! an STL/OBJ file through [`load_mesh`]) and a [`Lattice`] go in, [`ParticleLayers`] come out;
+//! nothing here knows about the solver.
 #![warn(missing_docs)]
 
 mod cavity;
 mod classify;
 mod error;
+mod import;
 mod lattice;
 mod layers;
+mod mesh_cavity;
+mod topology;
 
 pub use cavity::{Cavity, Pipe, SurfacePoint};
 pub use classify::classify;
-pub use error::MesherError;
+pub use error::{MeshImportError, MesherError};
+pub use import::{build, load_mesh, ImportReport, SurfaceMesh};
 pub use lattice::Lattice;
 pub use layers::{BoundaryNode, NodeKind, ParticleLayers};
+pub use mesh_cavity::MeshCavity;
 
 /// Number of boundary layers (wall plus dummies) that complete the kernel support:
 /// `ceil(support / dx)` with the support `3 h` of the quintic spline.

@@ -1,0 +1,235 @@
+//! The mesher on real CAD meshes (tests/meshes/, from the trimesh project): closed meshes become
+//! particle layers whose lattice volume matches the mesh volume; broken ones are refused with a
+//! message that says what is wrong; no file, truncated or corrupted, makes it panic.
+
+use sprue_mesher::{
+    boundary_layers, classify, load_mesh, Cavity, Lattice, MeshCavity, MeshImportError, NodeKind,
+};
+use std::path::PathBuf;
+
+fn mesh(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("meshes")
+        .join(name)
+}
+
+/// Closed meshes, with a spacing (file units) giving at least 5 particles across the thinnest
+/// part, and the relative volume tolerance set from the measured lattice error (measured:
+/// -1.47 %, -0.06 %, +1.41 %, -0.55 %, -1.23 %, -0.00 %).
+const CLOSED: &[(&str, f64, f64)] = &[
+    ("plate_holes.STL", 2.5, 0.02),
+    ("featuretype.STL", 0.05, 0.005),
+    ("octagonal_pocket.stl", 0.0025, 0.02),
+    ("angle_block.STL", 0.04, 0.01),
+    ("round.stl", 0.5, 0.02),
+    ("busted.STL", 0.25, 0.005),
+];
+
+#[test]
+fn closed_meshes_fill_their_volume_with_layered_walls() {
+    let mut failures = Vec::new();
+    for &(name, dx, tol) in CLOSED {
+        let t0 = std::time::Instant::now();
+        let surface = load_mesh(&mesh(name), 1.0).unwrap_or_else(|e| panic!("{e}"));
+        let cavity = MeshCavity::new(name, &surface).unwrap();
+        let layers = boundary_layers(1.0);
+        let (lo, hi) = cavity.bounds();
+        let lattice = Lattice::covering(lo, hi, dx, layers as f64 * dx, [false; 3]).unwrap();
+        let nodes = classify(&cavity, &lattice, layers).unwrap();
+        let vol = nodes.cavity.len() as f64 * dx * dx * dx;
+        let rel = vol / surface.report.volume - 1.0;
+        println!(
+            "{name}: {} triangles, {} shells, flipped {}, volume {:.4e}, lattice {:.4e} ({:+.2} %), {} cavity, {} wall, {} dummy, {} sign disagreements, {:.2} s",
+            surface.triangles.len(),
+            surface.report.shells,
+            surface.report.flipped,
+            surface.report.volume,
+            vol,
+            100.0 * rel,
+            nodes.cavity.len(),
+            nodes.count(NodeKind::Wall),
+            nodes.count(NodeKind::Dummy),
+            cavity.sign_disagreements(),
+            t0.elapsed().as_secs_f64()
+        );
+        if rel.abs() >= tol {
+            failures.push(format!(
+                "{name}: lattice volume off by {:.2} %",
+                100.0 * rel
+            ));
+        }
+        for b in &nodes.boundary {
+            match b.kind {
+                NodeKind::Wall => assert!(
+                    (0.0..dx).contains(&b.distance),
+                    "{name}: wall at {}",
+                    b.distance
+                ),
+                NodeKind::Dummy => assert!(
+                    (dx..3.0 * dx).contains(&b.distance),
+                    "{name}: dummy at {}",
+                    b.distance
+                ),
+                NodeKind::Cavity => unreachable!(),
+            }
+            let n = b.normal;
+            assert!(
+                ((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() - 1.0).abs() < 1e-9,
+                "{name}: normal {n:?}"
+            );
+        }
+        // No node has two kinds: every position appears once.
+        let mut all: Vec<[i64; 3]> = nodes
+            .cavity
+            .iter()
+            .chain(nodes.boundary.iter().map(|b| &b.position))
+            .map(|p| p.map(|c| (c / dx * 2.0).round() as i64))
+            .collect();
+        let n = all.len();
+        all.sort();
+        all.dedup();
+        assert_eq!(all.len(), n, "{name}: a node was classified twice");
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
+#[test]
+fn open_and_broken_meshes_are_refused_with_the_reason() {
+    let teapot = load_mesh(&mesh("teapot.stl"), 1.0).unwrap_err();
+    println!("{teapot}");
+    assert!(
+        matches!(
+            teapot,
+            MeshImportError::Open { .. } | MeshImportError::NonManifold { .. }
+        ),
+        "{teapot}"
+    );
+    let soup = load_mesh(&mesh("soup.stl"), 1.0).unwrap_err();
+    println!("{soup}");
+    assert!(
+        soup.to_string().contains("open edges") || soup.to_string().contains("not manifold"),
+        "{soup}"
+    );
+    let two = load_mesh(&mesh("two_objects.obj"), 1.0).unwrap_err();
+    println!("{two}");
+    assert!(
+        matches!(
+            two,
+            MeshImportError::Open { .. } | MeshImportError::NonManifold { .. }
+        ),
+        "{two}"
+    );
+    assert!(two.to_string().contains("two_objects.obj"));
+}
+
+#[test]
+fn truncated_and_corrupted_files_give_errors_not_panics() {
+    let dir = std::env::temp_dir().join(format!("sprue-corrupt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut seed = 99u64;
+    let mut next = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 33) as usize
+    };
+    let mut outcomes = (0, 0);
+    for entry in std::fs::read_dir(mesh("")).unwrap() {
+        let path = entry.unwrap().path();
+        let Some(ext) = path.extension().map(|e| e.to_string_lossy().to_string()) else {
+            continue;
+        };
+        if !["stl", "STL", "obj"].contains(&ext.as_str()) {
+            continue;
+        }
+        let bytes = std::fs::read(&path).unwrap();
+        let mut variants: Vec<Vec<u8>> = vec![
+            Vec::new(),
+            bytes[..bytes.len().min(10)].to_vec(),
+            bytes[..bytes.len().min(84)].to_vec(),
+            bytes[..bytes.len() / 2].to_vec(),
+            bytes[..bytes.len() - 7].to_vec(),
+        ];
+        for _ in 0..6 {
+            let mut c = bytes.clone();
+            for _ in 0..20 {
+                let i = next() % c.len();
+                c[i] = (next() % 256) as u8;
+            }
+            variants.push(c);
+        }
+        // NaN coordinates in a binary STL (the first vertex of the first triangle).
+        if bytes.len() > 100 && !bytes.starts_with(b"solid") {
+            let mut c = bytes.clone();
+            c[96..100].copy_from_slice(&f32::NAN.to_le_bytes());
+            variants.push(c);
+        }
+        for (k, v) in variants.iter().enumerate() {
+            let p = dir.join(format!(
+                "v{k}_{}",
+                path.file_name().unwrap().to_string_lossy()
+            ));
+            std::fs::write(&p, v).unwrap();
+            match load_mesh(&p, 1.0) {
+                Ok(surface) => {
+                    // Whatever loads must classify without panicking too.
+                    let cavity = MeshCavity::new("corrupt", &surface).unwrap();
+                    let (lo, hi) = cavity.bounds();
+                    let dx = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max) / 20.0;
+                    let lattice = Lattice::covering(lo, hi, dx, 3.0 * dx, [false; 3]).unwrap();
+                    let _ = classify(&cavity, &lattice, 3);
+                    outcomes.0 += 1;
+                }
+                Err(e) => {
+                    assert!(e.to_string().contains(&*p.to_string_lossy()), "{e}");
+                    outcomes.1 += 1;
+                }
+            }
+        }
+    }
+    println!(
+        "corrupted variants: {} loaded, {} refused",
+        outcomes.0, outcomes.1
+    );
+    assert!(outcomes.1 > 40);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn inside_out_mesh_is_flipped_with_a_warning() {
+    // A unit cube with every triangle wound inward.
+    let v = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 1.0],
+        [1.0, 1.0, 1.0],
+        [0.0, 1.0, 1.0],
+    ];
+    let outward: Vec<[u32; 3]> = vec![
+        [0, 2, 1],
+        [0, 3, 2],
+        [4, 5, 6],
+        [4, 6, 7],
+        [0, 1, 5],
+        [0, 5, 4],
+        [2, 3, 7],
+        [2, 7, 6],
+        [1, 2, 6],
+        [1, 6, 5],
+        [0, 4, 7],
+        [0, 7, 3],
+    ];
+    let good = sprue_mesher::build("cube", v.clone(), outward.clone(), 1.0).unwrap();
+    assert!(!good.report.flipped && (good.report.volume - 1.0).abs() < 1e-12);
+    let inward = outward.iter().map(|t| [t[0], t[2], t[1]]).collect();
+    let fixed = sprue_mesher::build("cube", v, inward, 1.0).unwrap();
+    assert!(fixed.report.flipped && (fixed.report.volume - 1.0).abs() < 1e-12);
+    assert!(fixed
+        .report
+        .warnings
+        .iter()
+        .any(|w| w.contains("inside out")));
+}
