@@ -233,3 +233,57 @@ fn inside_out_mesh_is_flipped_with_a_warning() {
         .iter()
         .any(|w| w.contains("inside out")));
 }
+
+/// Where parry's pseudo-normal sign and the winding number disagree (featuretype.STL has such
+/// nodes), independent ray-parity counts along three oblique directions side with the winding.
+#[test]
+fn winding_number_beats_pseudo_normals_where_they_disagree() {
+    use parry3d_f64::na::{Point3, Vector3};
+    use parry3d_f64::query::{PointQuery, Ray, RayCast};
+    use parry3d_f64::shape::{TriMesh, TriMeshFlags};
+    let s = load_mesh(&mesh("featuretype.STL"), 1.0).unwrap();
+    let cavity = MeshCavity::new("featuretype", &s).unwrap();
+    let pts = s
+        .vertices
+        .iter()
+        .map(|v| Point3::new(v[0], v[1], v[2]))
+        .collect();
+    let tri = TriMesh::with_flags(pts, s.triangles.clone(), TriMeshFlags::ORIENTED).unwrap();
+    let parity = |p: Point3<f64>, d: Vector3<f64>| {
+        let (mut o, mut n) = (p, 0);
+        while let Some(t) = tri.cast_local_ray(&Ray::new(o, d), 1e9, false) {
+            n += 1;
+            o += d * (t + 1e-9);
+            assert!(n < 1000);
+        }
+        n % 2 == 1
+    };
+    let dirs = [
+        Vector3::new(0.31, 0.77, 0.56),
+        Vector3::new(-0.6, 0.2, 0.77),
+        Vector3::new(0.1, -0.9, 0.42),
+    ];
+    let dx = 0.05;
+    let (lo, hi) = cavity.bounds();
+    let lattice = Lattice::covering(lo, hi, dx, 3.0 * dx, [false; 3]).unwrap();
+    let nodes = classify(&cavity, &lattice, 3).unwrap();
+    let mut disagreements = 0;
+    for b in &nodes.boundary {
+        let p = Point3::new(b.position[0], b.position[1], b.position[2]);
+        if tri.project_local_point(&p, false).is_inside {
+            disagreements += 1;
+            let votes = dirs.iter().filter(|d| parity(p, d.normalize())).count();
+            assert!(
+                votes <= 1,
+                "at {:?} the rays say inside ({votes}/3)",
+                b.position
+            );
+        }
+    }
+    // Measured: 522 boundary nodes that parry's pseudo-normals call inside.
+    println!("pseudo-normal sign wrong at {disagreements} boundary nodes; rays agree with the winding number");
+    assert!(
+        disagreements > 0,
+        "the mesh no longer exercises the disagreement"
+    );
+}

@@ -13,6 +13,7 @@
 mod cavity;
 mod classify;
 mod error;
+mod gate;
 mod import;
 mod lattice;
 mod layers;
@@ -22,6 +23,7 @@ mod topology;
 pub use cavity::{Cavity, Pipe, SurfacePoint};
 pub use classify::classify;
 pub use error::{MeshImportError, MesherError};
+pub use gate::{open_gate, Gate, GateError, GateReport};
 pub use import::{build, load_mesh, ImportReport, SurfaceMesh};
 pub use lattice::Lattice;
 pub use layers::{BoundaryNode, NodeKind, ParticleLayers};

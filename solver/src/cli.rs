@@ -42,6 +42,30 @@ enum Command {
         #[command(flatten)]
         scene: SceneArgs,
     },
+    /// Turn an STL/OBJ mold cavity into cavity, wall and dummy particles (a .vtu) and report.
+    Mesh {
+        /// The mesh file (.stl ASCII or binary, .obj).
+        mesh: PathBuf,
+        /// Particle spacing, m.
+        #[arg(long)]
+        dx: f64,
+        /// Metres per file unit (1e-3 for a file in millimetres, 0.0254 for inches).
+        #[arg(long, default_value_t = 1.0)]
+        scale: f64,
+        /// Smoothing length over spacing: sets the number of boundary layers, ceil(3 h/dx).
+        #[arg(long, default_value_t = 1.0)]
+        h_over_dx: f64,
+        /// Output file (.vtu).
+        #[arg(long)]
+        out: PathBuf,
+        /// Open an inflow gate (no wall particles on it), in file units:
+        /// rect:X0,Y0,Z0:X1,Y1,Z1 (axis-aligned, flat along one axis) or disc:CX,CY,CZ:NX,NY,NZ:R.
+        #[arg(long)]
+        gate: Option<String>,
+        /// Accept fewer than 3 particles across the thinnest side or more than 50 million.
+        #[arg(long)]
+        force: bool,
+    },
 }
 
 #[derive(Args)]
@@ -119,6 +143,23 @@ pub fn main() -> anyhow::Result<()> {
             Ok(())
         }
         Command::Check { scene } => check(&scene.load()?),
+        Command::Mesh {
+            mesh,
+            dx,
+            scale,
+            h_over_dx,
+            out,
+            gate,
+            force,
+        } => crate::mesh_command::mesh(&crate::mesh_command::MeshOptions {
+            mesh: &mesh,
+            dx,
+            scale,
+            h_over_dx,
+            out: &out,
+            gate: gate.as_deref(),
+            force,
+        }),
     }
 }
 

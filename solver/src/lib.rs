@@ -17,6 +17,7 @@ pub mod io;
 pub mod kernel;
 pub mod material;
 pub mod math;
+mod mesh_command;
 pub mod neighbors;
 mod output;
 pub mod particles;

@@ -3,6 +3,7 @@
 //! Follows rust-analyzer's xtask: arguments parsed by hand, the working directory moved to the
 //! workspace root, one file per subcommand.
 
+mod molds;
 mod plot;
 mod report;
 mod validate;
@@ -18,6 +19,7 @@ tasks:
                                  non-zero when a case misses its bound.
                                  suites: poiseuille (default: all)
                                  --full  add the fine resolutions (R/dx = 24, 32)
+  molds                          regenerate molds/thin_plate.{stl,obj} and molds/z_mold.{stl,obj}
 ";
 
 fn main() -> anyhow::Result<()> {
@@ -29,6 +31,7 @@ fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("validate") => validate::main(&args[1..]),
+        Some("molds") => molds::main(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             print!("{USAGE}");
             Ok(())

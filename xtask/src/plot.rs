@@ -45,6 +45,9 @@ pub fn xy(
         y0 = y0.min(y);
         y1 = y1.max(y);
     }
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
     let root = SVGBackend::new(path, (800, 560)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut builder = ChartBuilder::on(&root);

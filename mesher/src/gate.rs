@@ -1,0 +1,157 @@
+//! The inflow gate: a planar region of the mold surface left open (no wall particles), where the
+//! inflow buffer will sit.
+
+use crate::{Cavity, NodeKind, ParticleLayers};
+
+/// A planar region of the mold surface, in metres.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Gate {
+    /// An axis-aligned rectangle: `min` and `max` corners, equal along the axis normal to it.
+    Rectangle {
+        /// Lower corner, m.
+        min: [f64; 3],
+        /// Upper corner, m.
+        max: [f64; 3],
+    },
+    /// A disc.
+    Disc {
+        /// Centre, m.
+        centre: [f64; 3],
+        /// Normal (either direction; the inward one is found from the cavity).
+        normal: [f64; 3],
+        /// Radius, m.
+        radius: f64,
+    },
+}
+
+/// What opening the gate did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GateReport {
+    /// Area of the gate, m^2.
+    pub area: f64,
+    /// Unit normal pointing into the cavity.
+    pub inward_normal: [f64; 3],
+    /// Centre of the gate, m.
+    pub centre: [f64; 3],
+    /// Wall and dummy nodes removed from the gate face.
+    pub removed: usize,
+}
+
+/// Why a gate cannot be opened.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum GateError {
+    /// A rectangle that is not flat along exactly one axis, or a degenerate disc.
+    #[error("the gate is not a planar region: {0}")]
+    NotPlanar(String),
+    /// The gate is not on the mold surface.
+    #[error(
+        "the gate centre ({:.4e}, {:.4e}, {:.4e}) m is {distance:.3e} m from the mold surface (more \
+         than dx / 2 = {half_dx:.3e} m); put the gate on a face of the mold",
+        centre[0], centre[1], centre[2]
+    )]
+    OffSurface {
+        /// Gate centre, m.
+        centre: [f64; 3],
+        /// Its distance to the surface, m.
+        distance: f64,
+        /// Half the spacing, m.
+        half_dx: f64,
+    },
+}
+
+impl Gate {
+    /// Centre, unit normal (not yet oriented) and area.
+    fn plane(&self) -> Result<([f64; 3], [f64; 3], f64), GateError> {
+        match self {
+            Gate::Rectangle { min, max } => {
+                let flat: Vec<usize> = (0..3).filter(|&a| max[a] == min[a]).collect();
+                if flat.len() != 1 || (0..3).any(|a| max[a] < min[a]) {
+                    return Err(GateError::NotPlanar(format!(
+                        "a rectangle needs min = max along exactly one axis and min < max along the \
+                         others (got min {min:?}, max {max:?})"
+                    )));
+                }
+                let a = flat[0];
+                let mut n = [0.0; 3];
+                n[a] = 1.0;
+                let area: f64 = (0..3)
+                    .filter(|&b| b != a)
+                    .map(|b| max[b] - min[b])
+                    .product();
+                Ok((std::array::from_fn(|b| 0.5 * (min[b] + max[b])), n, area))
+            }
+            Gate::Disc {
+                centre,
+                normal,
+                radius,
+            } => {
+                let l = (normal.iter().map(|c| c * c).sum::<f64>()).sqrt();
+                if !(l > 0.0 && *radius > 0.0) {
+                    return Err(GateError::NotPlanar(
+                        "a disc needs a non-zero normal and a positive radius".into(),
+                    ));
+                }
+                Ok((
+                    *centre,
+                    normal.map(|c| c / l),
+                    std::f64::consts::PI * radius * radius,
+                ))
+            }
+        }
+    }
+
+    /// Whether a surface point lies on the gate (within `tol` of its plane).
+    fn contains(&self, q: [f64; 3], centre: [f64; 3], n: [f64; 3], tol: f64) -> bool {
+        let d: [f64; 3] = std::array::from_fn(|a| q[a] - centre[a]);
+        let along = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+        if along.abs() > tol {
+            return false;
+        }
+        match self {
+            Gate::Rectangle { min, max } => {
+                (0..3).all(|a| q[a] >= min[a] - tol && q[a] <= max[a] + tol)
+            }
+            Gate::Disc { radius, .. } => {
+                let r2 = d.iter().map(|c| c * c).sum::<f64>() - along * along;
+                r2 <= (radius + tol) * (radius + tol)
+            }
+        }
+    }
+}
+
+/// Removes the wall and dummy nodes whose nearest surface point lies on the gate, so that the
+/// gate face is open, and finds the gate's inward normal.
+pub fn open_gate(
+    cavity: &dyn Cavity,
+    nodes: &mut ParticleLayers,
+    gate: &Gate,
+) -> Result<GateReport, GateError> {
+    let (centre, n, area) = gate.plane()?;
+    let dx = nodes.dx;
+    let sp = cavity.surface_point(centre);
+    if sp.distance.abs() > 0.5 * dx {
+        return Err(GateError::OffSurface {
+            centre,
+            distance: sp.distance.abs(),
+            half_dx: 0.5 * dx,
+        });
+    }
+    // The cavity lies on the side of the plane where a point just off the centre is inside.
+    let probe: [f64; 3] = std::array::from_fn(|a| centre[a] + 0.5 * dx * n[a]);
+    let mut inside = [false];
+    cavity.inside_row(probe[1], probe[2], &[probe[0]], &mut inside);
+    let inward = if inside[0] { n } else { n.map(|c| -c) };
+    let tol = 1e-3 * dx;
+    let before = nodes.boundary.len();
+    nodes.boundary.retain(|b| {
+        debug_assert!(b.kind != NodeKind::Cavity);
+        let q: [f64; 3] = std::array::from_fn(|a| b.position[a] - b.distance * b.normal[a]);
+        !gate.contains(q, centre, n, tol)
+    });
+    Ok(GateReport {
+        area,
+        inward_normal: inward,
+        centre,
+        removed: before - nodes.boundary.len(),
+    })
+}

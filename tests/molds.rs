@@ -1,0 +1,106 @@
+//! The benchmark molds of `molds/` (CASES.md cases 5 and 6), as STL and as OBJ, mesh to their
+//! exact volume, and their gates open with the right area and inward normal.
+
+use sprue_mesher::{
+    boundary_layers, classify, load_mesh, open_gate, Cavity, Gate, Lattice, MeshCavity, NodeKind,
+};
+use sprue_tests::mold;
+
+fn gate_report(file: &str, gate: Gate, dx: f64) -> (f64, sprue_mesher::GateReport, usize) {
+    let surface = load_mesh(&mold(file), 1e-3).unwrap_or_else(|e| panic!("{e}"));
+    let cavity = MeshCavity::new(file, &surface).unwrap();
+    let (lo, hi) = cavity.bounds();
+    let layers = boundary_layers(1.0);
+    let lattice = Lattice::covering(lo, hi, dx, layers as f64 * dx, [false; 3]).unwrap();
+    let mut nodes = classify(&cavity, &lattice, layers).unwrap();
+    let walls_before = nodes.count(NodeKind::Wall);
+    let rep = open_gate(&cavity, &mut nodes, &gate).unwrap();
+    // No boundary node is left on the gate face x = -5 mm inside the gate rectangle.
+    for b in &nodes.boundary {
+        let q: [f64; 3] = std::array::from_fn(|a| b.position[a] - b.distance * b.normal[a]);
+        let on_face = (q[0] + 5e-3).abs() < 1e-9;
+        let Gate::Rectangle { min, max } = &gate else {
+            unreachable!()
+        };
+        assert!(
+            !(on_face && (1..3).all(|a| q[a] > min[a] + 1e-9 && q[a] < max[a] - 1e-9)),
+            "{file}: node left on the gate"
+        );
+    }
+    assert!(nodes.count(NodeKind::Wall) < walls_before);
+    (
+        nodes.cavity.len() as f64 * dx.powi(3),
+        rep,
+        surface.triangles.len(),
+    )
+}
+
+#[test]
+fn thin_plate_and_z_mold_mesh_exactly_with_open_gates() {
+    let dx = 5e-4;
+    let cases = [
+        (
+            "thin_plate.stl",
+            1.64e-6,
+            Gate::Rectangle {
+                min: [-5e-3, -2e-3, 0.0],
+                max: [-5e-3, 2e-3, 2e-3],
+            },
+        ),
+        (
+            "thin_plate.obj",
+            1.64e-6,
+            Gate::Rectangle {
+                min: [-5e-3, -2e-3, 0.0],
+                max: [-5e-3, 2e-3, 2e-3],
+            },
+        ),
+        (
+            "z_mold.stl",
+            1.44e-6,
+            Gate::Rectangle {
+                min: [-5e-3, 33e-3, 0.0],
+                max: [-5e-3, 37e-3, 2e-3],
+            },
+        ),
+        (
+            "z_mold.obj",
+            1.44e-6,
+            Gate::Rectangle {
+                min: [-5e-3, 33e-3, 0.0],
+                max: [-5e-3, 37e-3, 2e-3],
+            },
+        ),
+    ];
+    for (file, volume, gate) in cases {
+        let (lattice_volume, rep, tris) = gate_report(file, gate, dx);
+        println!("{file}: {tris} triangles, lattice volume {lattice_volume:.6e} m^3, gate {:.3e} m^2, {} nodes opened", rep.area, rep.removed);
+        // The molds are whole numbers of dx = 0.5 mm in every direction: the lattice volume is exact.
+        assert!(
+            (lattice_volume / volume - 1.0).abs() < 1e-9,
+            "{file}: {lattice_volume}"
+        );
+        assert!(
+            (rep.area - 8e-6).abs() < 1e-12,
+            "{file}: gate area {}",
+            rep.area
+        );
+        assert_eq!(rep.inward_normal, [1.0, 0.0, 0.0]);
+    }
+}
+
+#[test]
+fn gate_off_the_surface_is_refused() {
+    let surface = load_mesh(&mold("thin_plate.stl"), 1e-3).unwrap();
+    let cavity = MeshCavity::new("thin_plate.stl", &surface).unwrap();
+    let (lo, hi) = cavity.bounds();
+    let dx = 5e-4;
+    let lattice = Lattice::covering(lo, hi, dx, 3.0 * dx, [false; 3]).unwrap();
+    let mut nodes = classify(&cavity, &lattice, 3).unwrap();
+    let gate = Gate::Rectangle {
+        min: [-3e-3, -2e-3, 0.0],
+        max: [-3e-3, 2e-3, 2e-3],
+    };
+    let err = open_gate(&cavity, &mut nodes, &gate).unwrap_err();
+    assert!(err.to_string().contains("from the mold surface"), "{err}");
+}
