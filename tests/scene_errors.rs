@@ -143,3 +143,53 @@ fn missing_file_is_named() {
         &["/nonexistent/scene.json", "cannot read"],
     );
 }
+
+/// A scene on `molds/thin_plate.stl` (the mesh path is relative to the scene's folder).
+fn mesh_scene_error(geometry: &str, dx: f64) -> String {
+    let text = format!(
+        r#"{{ "dx": {dx}, "t_end": 0.1, "geometry": {geometry},
+             "fluid": {{ "rho0": 1000, "viscosity": {{ "model": "newtonian", "nu": 1e-3 }} }},
+             "eos": {{ "kind": "linear", "c": 10 }} }}"#
+    );
+    let source = sprue_tests::mold("mesh_scene.json");
+    match Scene::from_json(&text, &source.display().to_string(), &[]) {
+        Ok(_) => panic!("{geometry} was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn mesh_geometry_errors_name_the_file_and_the_fix() {
+    let msg = mesh_scene_error(
+        r#"{ "kind": "mesh", "file": "nope.stl", "scale": 1e-3 }"#,
+        5e-4,
+    );
+    assert_mentions(&msg, &["field `geometry.file`", "nope.stl", "cannot read"]);
+    // Forgetting the scale of a file in millimetres: 2 m thick at dx = 0.5 mm.
+    let msg = mesh_scene_error(r#"{ "kind": "mesh", "file": "thin_plate.stl" }"#, 5e-4);
+    assert_mentions(&msg, &["field `dx`", "fluid particles", "geometry.scale"]);
+    // A scale that makes the part thinner than three particles.
+    let msg = mesh_scene_error(
+        r#"{ "kind": "mesh", "file": "thin_plate.stl", "scale": 1e-4 }"#,
+        5e-4,
+    );
+    assert_mentions(&msg, &["field `dx`", "particles across", "at least 3"]);
+    let msg = mesh_scene_error(
+        r#"{ "kind": "mesh", "file": "thin_plate.stl", "scale": 1e-3, "gate": { "kind": "oval" } }"#,
+        5e-4,
+    );
+    assert_mentions(&msg, &["geometry", "oval"]);
+}
+
+#[test]
+fn mesh_scene_loads_with_its_gate() {
+    let text = r#"{ "dx": 5e-4, "t_end": 0.1,
+        "geometry": { "kind": "mesh", "file": "thin_plate.stl", "scale": 1e-3,
+                      "gate": { "kind": "rectangle", "min": [-5, -2, 0], "max": [-5, 2, 2] } },
+        "fluid": { "rho0": 1000, "viscosity": { "model": "newtonian", "nu": 1e-3 } },
+        "eos": { "kind": "linear", "c": 10 } }"#;
+    let source = sprue_tests::mold("mesh_scene.json").display().to_string();
+    let scene = Scene::from_json(text, &source, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let sim = sprue::Simulation::new(scene).unwrap();
+    assert_eq!(sim.fluid().len(), 13120);
+}

@@ -33,6 +33,12 @@ pub enum SolverError {
     /// The mold geometry could not be turned into particles.
     #[error("mesher: {0}")]
     Mesher(#[from] sprue_mesher::MesherError),
+    /// The mold mesh could not be used.
+    #[error("mesh: {0}")]
+    MeshImport(#[from] sprue_mesher::MeshImportError),
+    /// The inflow gate could not be opened.
+    #[error("gate: {0}")]
+    Gate(#[from] sprue_mesher::GateError),
     /// Output could not be written.
     #[error("output: {0}")]
     Output(#[from] crate::io::OutputError),

@@ -13,7 +13,9 @@ use crate::passes::{momentum, FluidView, StepContext, WallView};
 use crate::scene::{Field, Geometry, PressureForm, Scene, ViscousForm};
 use crate::timestep::{stable_dt, Limit};
 use rayon::prelude::*;
-use sprue_mesher::{boundary_layers, classify, Cavity, Lattice, NodeKind, Pipe};
+use sprue_mesher::{
+    boundary_layers, classify, open_gate, Cavity, Lattice, MeshCavity, NodeKind, Pipe,
+};
 
 /// Which optional work a scene's step does, decided once before the time loop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -83,12 +85,23 @@ impl Simulation {
     pub fn new(scene: Scene) -> Result<Self, SolverError> {
         let dx = scene.dx as f64;
         let layers = boundary_layers(scene.h_over_dx as f64);
-        let cavity: Box<dyn Cavity> = match scene.geometry {
-            Geometry::Pipe { radius, length } => Box::new(Pipe::new(radius as f64, length as f64)),
+        let cavity: Box<dyn Cavity> = match &scene.geometry {
+            Geometry::Pipe { radius, length } => {
+                Box::new(Pipe::new(*radius as f64, *length as f64))
+            }
+            Geometry::Mesh { file, surface, .. } => {
+                Box::new(MeshCavity::new(&file.display().to_string(), surface)?)
+            }
         };
         let (lo, hi) = cavity.bounds();
         let lattice = Lattice::covering(lo, hi, dx, layers as f64 * dx, scene.periodic)?;
-        let nodes = classify(cavity.as_ref(), &lattice, layers)?;
+        let mut nodes = classify(cavity.as_ref(), &lattice, layers)?;
+        if let Geometry::Mesh {
+            gate: Some(gate), ..
+        } = &scene.geometry
+        {
+            open_gate(cavity.as_ref(), &mut nodes, gate)?;
+        }
 
         let n = nodes.cavity.len();
         let rho0 = scene.rho0;

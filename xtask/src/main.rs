@@ -3,6 +3,7 @@
 //! Follows rust-analyzer's xtask: arguments parsed by hand, the working directory moved to the
 //! workspace root, one file per subcommand.
 
+mod bench;
 mod molds;
 mod plot;
 mod report;
@@ -19,6 +20,7 @@ tasks:
                                  non-zero when a case misses its bound.
                                  suites: poiseuille (default: all)
                                  --full  add the fine resolutions (R/dx = 24, 32)
+  bench [mesh]                   benchmarks (they measure, never assert): target/bench/<suite>.md
   molds                          regenerate molds/thin_plate.{stl,obj} and molds/z_mold.{stl,obj}
 ";
 
@@ -32,6 +34,7 @@ fn main() -> anyhow::Result<()> {
     match args.first().map(String::as_str) {
         Some("validate") => validate::main(&args[1..]),
         Some("molds") => molds::main(&args[1..]),
+        Some("bench") => bench::main(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             print!("{USAGE}");
             Ok(())

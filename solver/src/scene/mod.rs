@@ -19,7 +19,7 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 /// The mold geometry of a scene.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub enum Geometry {
     /// A straight pipe along z, periodic in z with period `length`.
     Pipe {
@@ -27,6 +27,15 @@ pub enum Geometry {
         radius: Real,
         /// Length of one period, m.
         length: Real,
+    },
+    /// A closed triangle mesh, loaded, checked and scaled to metres.
+    Mesh {
+        /// The file it came from.
+        file: PathBuf,
+        /// The checked surface, m.
+        surface: std::sync::Arc<sprue_mesher::SurfaceMesh>,
+        /// The inflow gate left open in the wall layers, m.
+        gate: Option<sprue_mesher::Gate>,
     },
 }
 

@@ -56,6 +56,30 @@ pub enum Axis {
 pub enum RawGeometry {
     /// A straight pipe along z, periodic in z.
     Pipe { radius: f64, length: f64 },
+    /// A closed STL or OBJ surface (path relative to the scene file), in file units times `scale`.
+    Mesh {
+        file: String,
+        #[serde(default = "one")]
+        scale: f64,
+        gate: Option<RawGate>,
+        #[serde(default)]
+        force: bool,
+    },
+}
+
+/// An inflow gate on the mold surface, in the mesh file's units.
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RawGate {
+    Rectangle {
+        min: [f64; 3],
+        max: [f64; 3],
+    },
+    Disc {
+        centre: [f64; 3],
+        normal: [f64; 3],
+        radius: f64,
+    },
 }
 
 #[derive(Debug, Deserialize)]

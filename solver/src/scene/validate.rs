@@ -1,15 +1,20 @@
 //! Turning a [`RawScene`] into a [`Scene`]: every physical and numerical rule, with messages that
 //! name the field and say what to do.
 
-use super::raw::{Axis, Field, NoSlipRaw, RawEos, RawGeometry, RawScene, RawViscosity};
+use super::raw::{Axis, Field, NoSlipRaw, RawEos, RawGate, RawGeometry, RawScene, RawViscosity};
 use super::{Geometry, OutputSpec, Scene, SceneError};
 use crate::material::{EquationOfState, ViscosityModel};
 use crate::math::{Real, Vec3};
 use crate::passes::boundary::NoSlip;
 use crate::timestep::TimeStepFactors;
+use std::path::PathBuf;
 
 /// Delta of Morris et al. (1997): the density variation the sound speed must keep below.
 const DELTA: f64 = 0.01;
+/// Fewest particles across a mesh's thinnest bounding-box side, unless forced.
+const MIN_ACROSS: Real = 3.0;
+/// Most fluid particles, unless forced.
+const MAX_PARTICLES: Real = 50.0e6;
 
 struct Check<'a> {
     file: &'a str,
@@ -128,6 +133,85 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
             (
                 Geometry::Pipe { radius, length },
                 [2.0 * radius, 2.0 * radius, length],
+            )
+        }
+        RawGeometry::Mesh {
+            file: mesh_file,
+            scale,
+            gate,
+            force,
+        } => {
+            if periodic.iter().any(|&p| p) {
+                return Err(ck.fail(
+                    "periodic",
+                    format!("{:?}", raw.periodic),
+                    "a mesh geometry has no periodic axes: remove \"periodic\"",
+                ));
+            }
+            let scale = ck.positive(
+                "geometry.scale",
+                scale,
+                "the scale (metres per file unit, 1e-3 for mm)",
+            )?;
+            let base = std::path::Path::new(file)
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty() && !file.starts_with('<'));
+            let path = base
+                .map(|b| b.join(&mesh_file))
+                .unwrap_or_else(|| PathBuf::from(&mesh_file));
+            let surface = sprue_mesher::load_mesh(&path, scale as f64)
+                .map_err(|e| ck.fail("geometry.file", &mesh_file, e.to_string()))?;
+            let rep = &surface.report;
+            let ext: [Real; 3] = std::array::from_fn(|a| (rep.hi[a] - rep.lo[a]) as Real);
+            let thinnest = ext.iter().cloned().fold(Real::INFINITY, Real::min);
+            let count = rep.volume as Real / (dx * dx * dx);
+            if !force && thinnest / dx < MIN_ACROSS {
+                return Err(ck.fail(
+                    "dx",
+                    dx,
+                    format!(
+                        "gives {:.1} particles across the mesh's thinnest side ({thinnest:.3e} m after \
+                         geometry.scale = {scale}); at least {MIN_ACROSS} are needed. Check geometry.scale, use a \
+                         smaller dx, or set geometry.force",
+                        thinnest / dx
+                    ),
+                ));
+            }
+            if !force && count > MAX_PARTICLES {
+                return Err(ck.fail(
+                    "dx",
+                    dx,
+                    format!(
+                        "would give about {count:.3e} fluid particles (mesh volume {:.3e} m^3 after \
+                         geometry.scale = {scale}), over {MAX_PARTICLES:.0e}. Check geometry.scale, use a larger \
+                         dx, or set geometry.force",
+                        rep.volume
+                    ),
+                ));
+            }
+            let s = scale as f64;
+            let gate = gate.map(|g| match g {
+                RawGate::Rectangle { min, max } => sprue_mesher::Gate::Rectangle {
+                    min: min.map(|c| c * s),
+                    max: max.map(|c| c * s),
+                },
+                RawGate::Disc {
+                    centre,
+                    normal,
+                    radius,
+                } => sprue_mesher::Gate::Disc {
+                    centre: centre.map(|c| c * s),
+                    normal,
+                    radius: radius * s,
+                },
+            });
+            (
+                Geometry::Mesh {
+                    file: path,
+                    surface: std::sync::Arc::new(surface),
+                    gate,
+                },
+                ext,
             )
         }
     };
