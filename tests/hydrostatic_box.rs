@@ -2,6 +2,9 @@
 //! walls hold it, it comes to rest, and the pressure difference between the bottom and top
 //! particle layers settles to rho g (H - dx).
 
+// Casts from `Real` are no-ops in the f64 build, needed with sprue's f32 feature.
+#![allow(clippy::unnecessary_cast)]
+
 use sprue::run::{run, Progress, RunOptions};
 use sprue::Scene;
 
