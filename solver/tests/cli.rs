@@ -114,3 +114,70 @@ fn bad_scene_exits_non_zero_with_the_field() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("/no/such/scene.json"));
 }
+
+#[test]
+fn mesh_writes_layers_and_reports() {
+    let out = temp_dir("mesh").join("plate.vtu");
+    let mold = Path::new(env!("CARGO_MANIFEST_DIR")).join("../molds/thin_plate.stl");
+    let o = sprue(&[
+        "mesh",
+        mold.to_str().unwrap(),
+        "--dx",
+        "5e-4",
+        "--scale",
+        "1e-3",
+        "--gate",
+        "rect:-5,-2,0:-5,2,2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = String::from_utf8_lossy(&o.stdout);
+    for want in [
+        "28 in the file",
+        "13120 cavity",
+        "(-0.00 %)",
+        "area 8.0000e-6 m^2",
+        "inward normal (1.000, 0.000, 0.000)",
+        "time",
+    ] {
+        assert!(s.contains(want), "{want:?} missing from\n{s}");
+    }
+    let vtk = vtkio::Vtk::import(&out).expect("vtkio reads the layers");
+    let vtkio::model::DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
+        panic!()
+    };
+    let vtkio::model::Piece::Inline(piece) = &pieces[0] else {
+        panic!()
+    };
+    let names: Vec<&str> = piece.data.point.iter().map(|a| a.name()).collect();
+    assert_eq!(names, ["kind", "normal", "distance"]);
+    // A millimetre file without --scale is refused with the numbers, exit code 1.
+    let o = sprue(&[
+        "mesh",
+        mold.to_str().unwrap(),
+        "--dx",
+        "5e-4",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("cavity particles") && err.contains("--scale"),
+        "{err}"
+    );
+    // An open mesh is refused with its defect.
+    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/meshes/teapot.stl");
+    let o = sprue(&[
+        "mesh",
+        teapot.to_str().unwrap(),
+        "--dx",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("64 open edges"));
+    let _ = std::fs::remove_dir_all(out.parent().unwrap());
+}
