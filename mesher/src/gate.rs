@@ -60,6 +60,11 @@ pub enum GateError {
 }
 
 impl Gate {
+    /// Area of the gate, m^2 (zero for a malformed gate).
+    pub fn area(&self) -> f64 {
+        self.plane().map(|p| p.2).unwrap_or(0.0)
+    }
+
     /// Centre, unit normal (not yet oriented) and area.
     fn plane(&self) -> Result<([f64; 3], [f64; 3], f64), GateError> {
         match self {
@@ -154,4 +159,109 @@ pub fn open_gate(
         centre,
         removed: before - nodes.boundary.len(),
     })
+}
+
+/// The inflow buffer behind a gate: lattice nodes behind the gate face, inside its outline.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct InflowBuffer {
+    /// Buffer node positions, m, `layers` lattice layers deep behind the face.
+    pub nodes: Vec<[f64; 3]>,
+    /// Wall and dummy nodes added around the buffer: the gate channel's walls extended behind the
+    /// face by the buffer depth.
+    pub added_boundary: usize,
+}
+
+/// Places the inflow buffer behind an opened gate (METHOD.md section 7) and extends the walls
+/// around it: a lattice node at depth `(0, layers dx]` behind the face is a buffer node when its
+/// projection on the gate plane falls inside the gate, and a wall or dummy node (by its in-plane
+/// distance to the gate outline) when it falls within `layers dx` outside it.
+pub fn place_inflow_buffer(
+    lattice: &crate::Lattice,
+    nodes: &mut ParticleLayers,
+    gate: &Gate,
+    report: &GateReport,
+    layers: usize,
+) -> InflowBuffer {
+    let dx = lattice.dx;
+    let reach = layers as f64 * dx;
+    let n = report.inward_normal;
+    let c = report.centre;
+    let occupied: std::collections::HashSet<[i64; 3]> = nodes
+        .boundary
+        .iter()
+        .map(|b| b.position)
+        .chain(nodes.cavity.iter().copied())
+        .map(|p| key(lattice, p))
+        .collect();
+    let mut out = InflowBuffer::default();
+    let [nx, ny, nz] = lattice.dims;
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let q = lattice.node(i, j, k);
+                let d: [f64; 3] = std::array::from_fn(|a| q[a] - c[a]);
+                let s = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+                if !(s < 0.0 && s >= -reach) {
+                    continue;
+                }
+                let on_plane: [f64; 3] = std::array::from_fn(|a| q[a] - s * n[a]);
+                let (e, out_dir) = outside_distance(gate, on_plane, c, n);
+                // A round-off hair outside the outline (the projection onto the plane is not
+                // exact) is inside.
+                if e <= 1e-9 * dx {
+                    out.nodes.push(q);
+                } else if e < reach && !occupied.contains(&key(lattice, q)) {
+                    let kind = if e < dx {
+                        NodeKind::Wall
+                    } else {
+                        NodeKind::Dummy
+                    };
+                    nodes.boundary.push(crate::BoundaryNode {
+                        position: q,
+                        normal: out_dir,
+                        distance: e,
+                        kind,
+                    });
+                    out.added_boundary += 1;
+                }
+            }
+        }
+    }
+    out
+}
+
+fn key(lattice: &crate::Lattice, p: [f64; 3]) -> [i64; 3] {
+    std::array::from_fn(|a| ((p[a] - lattice.origin[a]) / lattice.dx).floor() as i64)
+}
+
+/// In-plane distance from a point of the gate plane to the gate outline (zero inside), and the
+/// unit direction from the outline to the point.
+fn outside_distance(gate: &Gate, q: [f64; 3], c: [f64; 3], n: [f64; 3]) -> (f64, [f64; 3]) {
+    let (e, v) = match gate {
+        Gate::Rectangle { min, max } => {
+            let v: [f64; 3] = std::array::from_fn(|a| {
+                if q[a] < min[a] {
+                    q[a] - min[a]
+                } else if q[a] > max[a] {
+                    q[a] - max[a]
+                } else {
+                    0.0
+                }
+            });
+            ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt(), v)
+        }
+        Gate::Disc { radius, .. } => {
+            let r: [f64; 3] = std::array::from_fn(|a| q[a] - c[a]);
+            let along = r[0] * n[0] + r[1] * n[1] + r[2] * n[2];
+            let r: [f64; 3] = std::array::from_fn(|a| r[a] - along * n[a]);
+            let len = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+            let e = (len - radius).max(0.0);
+            (e, r.map(|x| if len > 0.0 { x / len * e } else { 0.0 }))
+        }
+    };
+    if e <= 0.0 {
+        (0.0, [0.0; 3])
+    } else {
+        (e, v.map(|x| x / e))
+    }
 }

@@ -23,7 +23,7 @@ mod topology;
 pub use cavity::{Cavity, Pipe, SurfacePoint};
 pub use classify::classify;
 pub use error::{MeshImportError, MesherError};
-pub use gate::{open_gate, Gate, GateError, GateReport};
+pub use gate::{open_gate, place_inflow_buffer, Gate, GateError, GateReport, InflowBuffer};
 pub use import::{build, load_mesh, ImportReport, SurfaceMesh};
 pub use lattice::Lattice;
 pub use layers::{BoundaryNode, NodeKind, ParticleLayers};

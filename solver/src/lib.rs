@@ -12,6 +12,7 @@
 
 pub mod cli;
 pub mod error;
+pub mod fill;
 pub mod integrate;
 pub mod io;
 pub mod kernel;

@@ -8,9 +8,9 @@
 //! DIR/summary.json        written at the end (see io::Summary)
 //! ```
 
-use crate::io::{write_points, write_pvd, OutputError, PointArray, SeriesWriter};
+use crate::fill::FillMap;
+use crate::io::{write_atomic, write_points, write_pvd, OutputError, PointArray, SeriesWriter};
 use crate::math::{Real, Vec3};
-use crate::particles::kind;
 use crate::scene::{BoundaryOutput, Field};
 use crate::Simulation;
 use std::path::{Path, PathBuf};
@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 pub struct FrameWriter {
     dir: PathBuf,
     frames: Vec<(Real, String)>,
+    fill_frames: Vec<(Real, String)>,
     series: SeriesWriter,
 }
 
@@ -32,6 +33,7 @@ impl FrameWriter {
         let w = Self {
             dir: dir.to_path_buf(),
             frames: Vec::new(),
+            fill_frames: Vec::new(),
             series: SeriesWriter::new(dir.join("series.csv")),
         };
         if sim.scene().output.boundary == BoundaryOutput::Once && !sim.boundary().is_empty() {
@@ -72,6 +74,34 @@ impl FrameWriter {
         write_pvd(&self.dir.join("particles.pvd"), &self.frames)?;
         self.series
             .push(sim.time(), sim.next_dt().0, sim.steps(), &sim.stats())
+    }
+}
+
+impl FrameWriter {
+    /// Writes the fill-time map as it is at `t` (`fill/fill_NNNN.vtu`, listed in `fill.pvd`), and
+    /// `fill.csv`.
+    pub fn write_fill(&mut self, fill: &FillMap, t: Real) -> Result<(), OutputError> {
+        if self.fill_frames.last().is_some_and(|(tt, _)| *tt == t) {
+            return Ok(());
+        }
+        let name = format!("fill/fill_{:04}.vtu", self.fill_frames.len());
+        write_points(
+            &self.dir.join(&name),
+            fill.nodes(),
+            vec![PointArray::Scalar("fill_time", fill.fill_time().to_vec())],
+        )?;
+        self.fill_frames.push((t, name));
+        write_pvd(&self.dir.join("fill.pvd"), &self.fill_frames)?;
+        write_atomic(&self.dir.join("fill.csv"), fill.csv().as_bytes())
+    }
+
+    /// Writes the final `fill_time.vtu`.
+    pub fn finish_fill(&mut self, fill: &FillMap) -> Result<(), OutputError> {
+        write_points(
+            &self.dir.join("fill_time.vtu"),
+            fill.nodes(),
+            vec![PointArray::Scalar("fill_time", fill.fill_time().to_vec())],
+        )
     }
 }
 
@@ -122,9 +152,14 @@ fn frame_arrays(
                 PointArray::Scalar("shear_rate", v)
             }
             Field::Kind => {
-                let mut v = vec![kind::FLUID; f.len()];
+                let mut v = f.kind.clone();
                 v.extend_from_slice(&b.kind[..nb]);
                 PointArray::Byte("kind", v)
+            }
+            Field::FreeSurface => {
+                let mut v = sim.free_surface();
+                v.extend(std::iter::repeat_n(0, nb));
+                PointArray::Byte("free_surface", v)
             }
             Field::Id => {
                 let mut v = f.id.clone();

@@ -14,6 +14,9 @@ pub mod kind {
     pub const WALL: u8 = 1;
     /// A dummy particle: the boundary layers behind the wall layer.
     pub const DUMMY: u8 = 2;
+    /// An inflow buffer particle behind the gate: moves with the prescribed gate velocity and
+    /// becomes fluid when it crosses the gate face.
+    pub const INFLOW: u8 = 3;
 }
 
 /// The moving fluid particles.
@@ -29,6 +32,8 @@ pub struct FluidSet {
     pub mass: Vec<Real>,
     /// Stable particle identities.
     pub id: Vec<u32>,
+    /// [`kind::FLUID`] or [`kind::INFLOW`].
+    pub kind: Vec<u8>,
 }
 
 impl FluidSet {

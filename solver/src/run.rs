@@ -1,10 +1,12 @@
 //! Running a whole scene: the time loop over the output schedule, progress, output and summary.
 
 use crate::error::SolverError;
-use crate::io::{ParticleCounts, Summary};
+use crate::fill::FillMap;
+use crate::io::{FillSummary, ParticleCounts, Summary};
 use crate::math::{Real, REAL_NAME};
 use crate::output::FrameWriter;
 use crate::particles::kind;
+use crate::scene::Until;
 use crate::{Scene, Simulation};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -49,11 +51,21 @@ pub fn run(
         w.write_frame(&mut sim)?;
     }
     on_frame(&sim);
+    let filling = sim.scene().inflow.is_some();
+    let (until_filled, full_fraction) = (
+        sim.scene().until == Until::Filled,
+        sim.scene().full_fraction,
+    );
+    let mut fill = filling.then(|| FillMap::new(&sim, sim.scene().fill_interval));
+    if let Some(f) = fill.as_mut() {
+        f.update(&sim, full_fraction, true);
+    }
     let mut progress = Reporter::new(opts.progress, t_end);
     let mut step_time = Duration::ZERO;
     let mut failure = None;
+    let mut done = false;
     'frames: for &t_out in &times {
-        while t_out - sim.time() > 1e-9 * sim.next_dt().0 {
+        while !done && t_out - sim.time() > 1e-9 * sim.next_dt().0 {
             let remaining = t_out - sim.time();
             let dt = sim.next_dt().0;
             // Land on the frame time without a sliver of a last step.
@@ -69,12 +81,23 @@ pub fn run(
                 failure = Some(e);
                 break 'frames;
             }
+            if let Some(f) = fill.as_mut() {
+                if f.update(&sim, full_fraction, false) && until_filled {
+                    done = f.filled_at().is_some() || f.stalled();
+                }
+            }
             progress.update(&sim);
         }
         if let Some(w) = writer.as_mut() {
             w.write_frame(&mut sim)?;
+            if let Some(f) = &fill {
+                w.write_fill(f, sim.time())?;
+            }
         }
         on_frame(&sim);
+        if done {
+            break;
+        }
     }
     progress.finish(&sim);
     if failure.is_some() {
@@ -82,13 +105,42 @@ pub fn run(
             w.write_frame(&mut sim)?;
         }
     }
-    let summary = summarise(&sim, start.elapsed(), step_time, t_end, failure.as_ref());
-    if let Some(w) = &writer {
+    if let Some(f) = fill.as_mut() {
+        f.update(&sim, full_fraction, true);
+    }
+    let mut summary = summarise(&sim, start.elapsed(), step_time, t_end, failure.as_ref());
+    summary.fill = fill.as_ref().map(|f| fill_summary(&sim, f));
+    if let Some(w) = writer.as_mut() {
+        if let Some(f) = &fill {
+            w.write_fill(f, sim.time())?;
+            w.finish_fill(f)?;
+        }
         summary.write(&w.dir().join("summary.json"))?;
     }
     match failure {
         Some(e) => Err(e),
         None => Ok(summary),
+    }
+}
+
+/// The filling figures of a finished run.
+fn fill_summary(sim: &Simulation, f: &FillMap) -> FillSummary {
+    let scene = sim.scene();
+    let inflow = scene.inflow.expect("filling scenes have an inflow");
+    let volume = sim.cavity_nodes().len() as f64 * (scene.dx as f64).powi(3);
+    let expected = volume / (inflow.speed as f64 * inflow.area as f64);
+    let unfilled = f.largest_unfilled(scene.dx);
+    FillSummary {
+        fill_time_s: f.filled_at().map(|t| t as f64),
+        expected_fill_time_s: expected,
+        short_shot: f.filled_at().is_none(),
+        fill_fraction: f.fraction() as f64,
+        unfilled_fraction: 1.0 - f.fraction() as f64,
+        largest_unfilled_centre: unfilled.map(|(c, _)| [c.x as f64, c.y as f64, c.z as f64]),
+        largest_unfilled_fraction: unfilled.map_or(0.0, |(_, s)| s as f64),
+        injected_mass_kg: sim.released() as f64
+            * sim.fluid().mass.first().map_or(0.0, |&m| m as f64),
+        cavity_volume_m3: volume,
     }
 }
 
@@ -130,6 +182,7 @@ fn summarise(
         threads: rayon::current_num_threads(),
         real: REAL_NAME,
         version: env!("CARGO_PKG_VERSION"),
+        fill: None,
     }
 }
 

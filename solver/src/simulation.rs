@@ -10,11 +10,12 @@ use crate::particles::{kind, BoundarySet, FluidSet};
 use crate::passes::boundary::{self, FluidNear, WallState};
 use crate::passes::velocity_gradient::{self, ShearState};
 use crate::passes::{momentum, FluidView, StepContext, WallView};
-use crate::scene::{Field, Geometry, PressureForm, Scene, ViscousForm};
+use crate::scene::{Field, Geometry, Inflow, InitialFill, PressureForm, Scene, ViscousForm};
 use crate::timestep::{stable_dt, Limit};
 use rayon::prelude::*;
 use sprue_mesher::{
-    boundary_layers, classify, open_gate, Cavity, Lattice, MeshCavity, NodeKind, Pipe,
+    boundary_layers, classify, open_gate, place_inflow_buffer, Cavity, Lattice, MeshCavity,
+    NodeKind, Pipe,
 };
 
 /// Which optional work a scene's step does, decided once before the time loop.
@@ -50,6 +51,41 @@ struct Workspace {
     tmp_v: Vec<Vec3>,
     tmp_r: Vec<Real>,
     tmp_u: Vec<u32>,
+    tmp_k: Vec<u8>,
+}
+
+impl Workspace {
+    /// Appends the per-particle slots of one new fluid particle with acceleration `acc`.
+    fn grow_by_one(&mut self, acc: Vec3, stress: bool) {
+        let z = Vec3::zeros();
+        self.pos_new.push(z);
+        self.vel_pred.push(z);
+        self.rho_pred.push(0.0);
+        self.acc.push(acc);
+        self.drho.push(0.0);
+        self.acc_new.push(acc);
+        self.drho_new.push(0.0);
+        self.p.push(0.0);
+        self.mu.push(0.0);
+        self.gdot.push(0.0);
+        if stress {
+            self.tau.push(Mat3::zeros());
+        }
+    }
+}
+
+/// The inflow gate of a filling scene.
+#[derive(Clone, Copy, Debug)]
+struct InflowState {
+    spec: Inflow,
+    /// Unit normal of the gate, into the cavity.
+    normal: Vec3,
+    /// A point of the gate face, m.
+    centre: Vec3,
+    /// Depth of the buffer behind the face, m.
+    depth: Real,
+    /// Buffer particles released into the cavity so far.
+    released: u64,
 }
 
 /// Periodic wrapping of the scene, resolved to a concrete type at each pass call.
@@ -73,6 +109,10 @@ pub struct Simulation {
     fluid_cells: CellList,
     boundary_cells: CellList,
     ws: Workspace,
+    /// Every cavity node of the mesher (the fill-time map's nodes).
+    cavity_nodes: Vec<Vec3>,
+    inflow: Option<InflowState>,
+    next_id: u32,
     time: Real,
     steps: u64,
     dt: Real,
@@ -96,23 +136,64 @@ impl Simulation {
         let (lo, hi) = cavity.bounds();
         let lattice = Lattice::covering(lo, hi, dx, layers as f64 * dx, scene.periodic)?;
         let mut nodes = classify(cavity.as_ref(), &lattice, layers)?;
+        let mut buffer = Vec::new();
+        let mut inflow = None;
         if let Geometry::Mesh {
             gate: Some(gate), ..
         } = &scene.geometry
         {
-            open_gate(cavity.as_ref(), &mut nodes, gate)?;
+            let report = open_gate(cavity.as_ref(), &mut nodes, gate)?;
+            if let Some(spec) = scene.inflow {
+                buffer = place_inflow_buffer(&lattice, &mut nodes, gate, &report, layers).nodes;
+                inflow = Some(InflowState {
+                    spec,
+                    normal: vec3(report.inward_normal),
+                    centre: vec3(report.centre),
+                    depth: (layers as f64 * dx) as Real,
+                    released: 0,
+                });
+            }
         }
 
-        let n = nodes.cavity.len();
         let rho0 = scene.rho0;
         let volume = (dx * dx * dx) as Real;
-        let fluid = FluidSet {
-            pos: nodes.cavity.iter().map(|&p| vec3(p)).collect(),
-            vel: vec![Vec3::zeros(); n],
+        let cavity_nodes: Vec<Vec3> = nodes.cavity.iter().map(|&p| vec3(p)).collect();
+        let mut pos: Vec<Vec3> = match scene.initial {
+            InitialFill::Full => cavity_nodes.clone(),
+            InitialFill::Empty => Vec::new(),
+        };
+        let n_fluid = pos.len();
+        pos.extend(buffer.iter().map(|&p| vec3(p)));
+        let n = pos.len();
+        let v_gate = inflow
+            .as_ref()
+            .map_or(Vec3::zeros(), |i| i.normal * i.spec.speed_at(0.0));
+        let mut fluid = FluidSet {
+            vel: (0..n)
+                .map(|i| if i < n_fluid { Vec3::zeros() } else { v_gate })
+                .collect(),
+            pos,
             rho: vec![rho0; n],
             mass: vec![rho0 * volume; n],
             id: (0..n as u32).collect(),
+            kind: (0..n)
+                .map(|i| {
+                    if i < n_fluid {
+                        kind::FLUID
+                    } else {
+                        kind::INFLOW
+                    }
+                })
+                .collect(),
         };
+        // Room for a full cavity, so that releasing inflow particles never reallocates.
+        let capacity = cavity_nodes.len() + buffer.len();
+        fluid.pos.reserve(capacity);
+        fluid.vel.reserve(capacity);
+        fluid.rho.reserve(capacity);
+        fluid.mass.reserve(capacity);
+        fluid.id.reserve(capacity);
+        fluid.kind.reserve(capacity);
         let mut boundary = BoundarySet {
             pos: nodes.boundary.iter().map(|b| vec3(b.position)).collect(),
             normal: nodes.boundary.iter().map(|b| vec3(b.normal)).collect(),
@@ -128,6 +209,7 @@ impl Simulation {
             id: (n as u32..(n + nodes.boundary.len()) as u32).collect(),
             volume,
         };
+        let next_id = (n + nodes.boundary.len()) as u32;
 
         let kernel = QuinticSpline::new(scene.h());
         let period = vec3(lattice.period());
@@ -191,6 +273,9 @@ impl Simulation {
             fluid_cells: CellList::default(),
             boundary_cells,
             ws,
+            cavity_nodes,
+            inflow,
+            next_id,
             time: 0.0,
             steps: 0,
             dt: 0.0,
@@ -236,8 +321,10 @@ impl Simulation {
             &mut ws.vel_pred,
             &mut ws.rho_pred,
         );
-        // 4. Rates: equation of state, walls, shear rate, momentum and continuity.
+        // 4. Rates: equation of state, walls, shear rate, momentum and continuity; the inflow
+        //    buffer's motion is prescribed.
         self.evaluate();
+        self.prescribe_inflow(self.time + dt);
         // 5. Final kick with the stability monitor; the old state is intact if it fails.
         let (f, ws) = (&self.fluid, &mut self.ws);
         let stats = integrate::correct(
@@ -262,8 +349,59 @@ impl Simulation {
         self.stats = stats;
         self.time += dt;
         self.steps += 1;
+        // 7. Inflow: buffer particles past the gate face become fluid; new ones are seeded behind.
+        self.release_inflow();
         self.update_dt();
         Ok(())
+    }
+
+    /// Sets the rates of the inflow buffer particles to the gate's prescribed motion at `t`.
+    /// They keep the reference density (METHOD.md section 7: "or they carry rho0"): under the
+    /// continuity equation the buffer would compress against its own channel walls.
+    fn prescribe_inflow(&mut self, t: Real) {
+        let Some(inf) = &self.inflow else { return };
+        let a = inf.normal * inf.spec.accel_at(t);
+        let (kind, ws) = (&self.fluid.kind, &mut self.ws);
+        ws.acc_new
+            .par_iter_mut()
+            .zip(ws.drho_new.par_iter_mut())
+            .zip(kind.par_iter())
+            .with_min_len(4096)
+            .for_each(|((acc, drho), &k)| {
+                if k == kind::INFLOW {
+                    *acc = a;
+                    *drho = 0.0;
+                }
+            });
+    }
+
+    /// Releases the buffer particles that crossed the gate face into the cavity and seeds a new
+    /// buffer particle one buffer depth behind each, with the gate velocity and rho0.
+    fn release_inflow(&mut self) {
+        let Some(inf) = self.inflow.as_mut() else {
+            return;
+        };
+        let v = inf.normal * inf.spec.speed_at(self.time);
+        let a = inf.normal * inf.spec.accel_at(self.time);
+        let n = self.fluid.len();
+        for i in 0..n {
+            if self.fluid.kind[i] != kind::INFLOW
+                || (self.fluid.pos[i] - inf.centre).dot(&inf.normal) < 0.0
+            {
+                continue;
+            }
+            self.fluid.kind[i] = kind::FLUID;
+            inf.released += 1;
+            let f = &mut self.fluid;
+            f.pos.push(f.pos[i] - inf.normal * inf.depth);
+            f.vel.push(v);
+            f.rho.push(self.scene.rho0);
+            f.mass.push(f.mass[i]);
+            f.id.push(self.next_id);
+            f.kind.push(kind::INFLOW);
+            self.next_id += 1;
+            self.ws.grow_by_one(a, self.features.stress);
+        }
     }
 
     /// Sorts the fluid by the cell of `pos_new` and reorders every per-particle array with it.
@@ -280,6 +418,9 @@ impl Simulation {
             permute(v, perm, &mut ws.tmp_r);
         }
         permute(&mut f.id, perm, &mut ws.tmp_u);
+        let mut tmp_k = std::mem::take(&mut ws.tmp_k);
+        permute(&mut f.kind, perm, &mut tmp_k);
+        ws.tmp_k = tmp_k;
     }
 
     /// Evaluates the rates `acc_new`, `drho_new` at (`pos_new`, `vel_pred`, `rho_pred`).
@@ -517,6 +658,94 @@ impl Simulation {
             })
             .sum();
         total as Real / self.fluid.len() as Real
+    }
+
+    /// Every cavity node of the mesher, m (the nodes of the fill-time map).
+    pub fn cavity_nodes(&self) -> &[Vec3] {
+        &self.cavity_nodes
+    }
+
+    /// Inflow buffer particles released into the cavity so far.
+    pub fn released(&self) -> u64 {
+        self.inflow.as_ref().map_or(0, |i| i.released)
+    }
+
+    /// The gate's centre and inward unit normal, for a filling scene.
+    pub fn gate(&self) -> Option<(Vec3, Vec3)> {
+        self.inflow.as_ref().map(|i| (i.centre, i.normal))
+    }
+
+    /// Shepard sum `sum_b (m_b/rho_b) W(x - x_b)` of the fluid particles (not the inflow
+    /// buffer) at a point: 1 inside the fluid, 0 away from it.
+    pub fn fluid_shepard(&self, x: &Vec3) -> Real {
+        let k = self.kernel;
+        let s2 = k.support() * k.support();
+        let st = self.grid.stencil(self.grid.coords(x));
+        let f = &self.fluid;
+        let mut sum = 0.0;
+        let mut add = |b: usize, r2: Real| {
+            if f.kind[b] == kind::FLUID {
+                sum += f.mass[b] / f.rho[b] * k.w(r2.sqrt());
+            }
+        };
+        let start = &self.fluid_cells.start;
+        match self.wrap {
+            WrapKind::None => {
+                for_each_neighbour(NoWrap, x, &st, start, &f.pos, s2, |b, _, r2| add(b, r2))
+            }
+            WrapKind::Periodic(w) => {
+                for_each_neighbour(w, x, &st, start, &f.pos, s2, |b, _, r2| add(b, r2))
+            }
+        }
+        sum
+    }
+
+    /// The free-surface flag of each fluid particle: its kernel sum over fluid and boundary
+    /// neighbours, `sum_b V_b W_ab` (itself included), is below 0.85 (1 inside the fluid, about
+    /// 0.5 at a flat surface, for h = dx).
+    pub fn free_surface(&self) -> Vec<u8> {
+        match self.wrap {
+            WrapKind::None => self.free_surface_with(NoWrap),
+            WrapKind::Periodic(w) => self.free_surface_with(w),
+        }
+    }
+
+    fn free_surface_with<W: Wrap>(&self, wrap: W) -> Vec<u8> {
+        let k = self.kernel;
+        let s2 = k.support() * k.support();
+        let f = &self.fluid;
+        let b = &self.boundary;
+        let indexed = self.fluid_cells.start.last().copied().unwrap_or(0) as usize;
+        (0..f.len())
+            .into_par_iter()
+            .map(|a| {
+                if a >= indexed {
+                    return 0; // released this step, not in the cell list yet: at the gate
+                }
+                let xa = f.pos[a];
+                let st = self.grid.stencil(self.grid.coords(&xa));
+                let mut sum = f.mass[a] / f.rho[a] * k.w(0.0);
+                for_each_neighbour(
+                    wrap,
+                    &xa,
+                    &st,
+                    &self.fluid_cells.start,
+                    &f.pos,
+                    s2,
+                    |j, _, r2| sum += f.mass[j] / f.rho[j] * k.w(r2.sqrt()),
+                );
+                for_each_neighbour(
+                    wrap,
+                    &xa,
+                    &st,
+                    &self.boundary_cells.start,
+                    &b.pos,
+                    s2,
+                    |_, _, r2| sum += b.volume * k.w(r2.sqrt()),
+                );
+                u8::from(sum < 0.85)
+            })
+            .collect()
     }
 
     /// The scene being run.

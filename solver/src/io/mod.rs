@@ -8,7 +8,7 @@ mod vtu;
 
 pub use pvd::write_pvd;
 pub use series::SeriesWriter;
-pub use summary::{ParticleCounts, Summary};
+pub use summary::{FillSummary, ParticleCounts, Summary};
 pub use vtu::{write_points, PointArray};
 
 use std::path::{Path, PathBuf};

@@ -51,6 +51,32 @@ pub struct Summary {
     pub real: &'static str,
     /// sprue's version.
     pub version: &'static str,
+    /// Filling figures (filling scenes only).
+    pub fill: Option<FillSummary>,
+}
+
+/// The filling part of the summary.
+#[derive(Clone, Debug, Serialize)]
+pub struct FillSummary {
+    /// Time at which the fill fraction reached the scene's full fraction (99.5 % by default), s;
+    /// null for a short shot.
+    pub fill_time_s: Option<f64>,
+    /// Cavity volume over flow rate (lattice volume / (U A)), s.
+    pub expected_fill_time_s: f64,
+    /// Whether the cavity did not fill.
+    pub short_shot: bool,
+    /// Fraction of the cavity nodes filled at the end.
+    pub fill_fraction: f64,
+    /// 1 - fill_fraction.
+    pub unfilled_fraction: f64,
+    /// Centre of the largest connected unfilled region, m (null when all filled).
+    pub largest_unfilled_centre: Option<[f64; 3]>,
+    /// That region's share of the cavity nodes.
+    pub largest_unfilled_fraction: f64,
+    /// Mass released into the cavity through the gate, kg.
+    pub injected_mass_kg: f64,
+    /// Cavity volume on the lattice, m^3.
+    pub cavity_volume_m3: f64,
 }
 
 impl Summary {

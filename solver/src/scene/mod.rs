@@ -9,7 +9,7 @@ pub mod raw;
 mod validate;
 
 pub use error::SceneError;
-pub use raw::{BoundaryOutput, Field, PressureForm, ViscousForm};
+pub use raw::{BoundaryOutput, Field, InitialFill, PressureForm, Until, ViscousForm};
 
 use crate::material::{EquationOfState, ViscosityModel};
 use crate::math::{Real, Vec3};
@@ -98,6 +98,58 @@ pub struct Scene {
     pub max_density_error: Real,
     /// Output schedule and contents.
     pub output: OutputSpec,
+    /// Inflow through the gate.
+    pub inflow: Option<Inflow>,
+    /// Whether the cavity starts full of fluid or empty.
+    pub initial: InitialFill,
+    /// When the run ends.
+    pub until: Until,
+    /// Fill fraction at which the cavity counts as full.
+    pub full_fraction: Real,
+    /// Time between fill-map updates, s.
+    pub fill_interval: Real,
+}
+
+/// Inflow through the gate (METHOD.md section 7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inflow {
+    /// Speed along the gate's inward normal once the ramp is over, m/s.
+    pub speed: Real,
+    /// Ramp time from zero to `speed`, s (0: none).
+    pub ramp: Real,
+    /// Gate area, m^2.
+    pub area: Real,
+}
+
+impl Inflow {
+    /// Speed at time `t`, m/s.
+    pub fn speed_at(&self, t: Real) -> Real {
+        if self.ramp > 0.0 && t < self.ramp {
+            self.speed * t / self.ramp
+        } else {
+            self.speed
+        }
+    }
+
+    /// Rate of change of the speed at time `t`, m/s^2.
+    pub fn accel_at(&self, t: Real) -> Real {
+        if self.ramp > 0.0 && t < self.ramp {
+            self.speed / self.ramp
+        } else {
+            0.0
+        }
+    }
+
+    /// Volume injected by time `t`, m^3.
+    pub fn volume_by(&self, t: Real) -> Real {
+        let ramped = if self.ramp > 0.0 {
+            0.5 * self.speed * t.min(self.ramp).powi(2) / self.ramp
+        } else {
+            0.0
+        };
+        let steady = self.speed * (t - self.ramp.max(0.0)).max(0.0);
+        self.area * (ramped + steady)
+    }
 }
 
 impl Scene {

@@ -36,6 +36,68 @@ pub struct RawScene {
     pub stability: RawStability,
     #[serde(default)]
     pub output: RawOutput,
+    pub inflow: Option<RawInflow>,
+    pub initial: Option<InitialFill>,
+    #[serde(default)]
+    pub until: Until,
+    #[serde(default)]
+    pub fill: RawFill,
+}
+
+/// Inflow through the gate.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawInflow {
+    /// Speed along the gate's inward normal, m/s.
+    pub speed: Option<f64>,
+    /// Volume flow rate, m^3/s (instead of speed).
+    pub flow_rate: Option<f64>,
+    /// Linear ramp of the speed from zero over this time, s.
+    #[serde(default)]
+    pub ramp: f64,
+}
+
+/// What the cavity holds at t = 0.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialFill {
+    Empty,
+    Full,
+}
+
+/// When the run ends.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Until {
+    /// At `t_end`.
+    #[default]
+    TEnd,
+    /// When the cavity is full (or a short shot is detected), or at `t_end`.
+    Filled,
+}
+
+/// Fill-time map and fill detection.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFill {
+    /// Fill fraction at which the cavity counts as full.
+    #[serde(default = "full_fraction")]
+    pub full_fraction: f64,
+    /// Time between fill-map updates, s (default 0.5 % of the expected fill time V/Q).
+    pub interval: Option<f64>,
+}
+
+fn full_fraction() -> f64 {
+    0.995
+}
+
+impl Default for RawFill {
+    fn default() -> Self {
+        Self {
+            full_fraction: full_fraction(),
+            interval: None,
+        }
+    }
 }
 
 fn one() -> f64 {
@@ -215,11 +277,12 @@ pub enum Field {
     ShearRate,
     Kind,
     Id,
+    FreeSurface,
 }
 
 impl Field {
     /// Every field, in output order.
-    pub const ALL: [Field; 7] = [
+    pub const ALL: [Field; 8] = [
         Field::Velocity,
         Field::Pressure,
         Field::Density,
@@ -227,6 +290,7 @@ impl Field {
         Field::ShearRate,
         Field::Kind,
         Field::Id,
+        Field::FreeSurface,
     ];
 }
 

@@ -264,9 +264,44 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
     // Largest speed: given, or the free-fall speed over the fluid's largest extent.
     let f = body_force.norm();
     let l_max = extents.iter().cloned().fold(0.0, Real::max);
+    let inflow = match &raw.inflow {
+        None => None,
+        Some(inf) => {
+            let Geometry::Mesh {
+                gate: Some(gate), ..
+            } = &geometry
+            else {
+                return Err(ck.fail(
+                    "inflow",
+                    "given",
+                    "an inflow needs a mesh geometry with a gate (geometry.kind = \"mesh\", geometry.gate)",
+                ));
+            };
+            let area = gate.area() as Real;
+            if area.is_nan() || area <= 0.0 {
+                return Err(ck.fail("geometry.gate", format!("{gate:?}"), "the gate has no area: a rectangle needs min = max along exactly one axis, a disc a positive radius"));
+            }
+            let speed = match (inf.speed, inf.flow_rate) {
+                (Some(u), None) => ck.positive("inflow.speed", u, "the inflow speed (m/s)")?,
+                (None, Some(q)) => {
+                    ck.positive("inflow.flow_rate", q, "the flow rate (m^3/s)")? / area
+                }
+                _ => {
+                    return Err(ck.fail(
+                        "inflow",
+                        "speed and flow_rate",
+                        "give exactly one of inflow.speed (m/s) and inflow.flow_rate (m^3/s)",
+                    ))
+                }
+            };
+            let ramp = ck.non_negative("inflow.ramp", inf.ramp, "the ramp time (s)")?;
+            Some(super::Inflow { speed, ramp, area })
+        }
+    };
+    let free_fall = (2.0 * f * l_max).sqrt();
     let u_ref = match raw.u_ref {
         Some(u) => ck.positive("u_ref", u, "the reference speed (m/s)")?,
-        None => (2.0 * f * l_max).sqrt(),
+        None => free_fall.max(inflow.map_or(0.0, |i| i.speed)),
     };
     let (eos, c) = match raw.eos {
         RawEos::Linear { c } => {
@@ -281,7 +316,7 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
     let u_src = if raw.u_ref.is_some() {
         "u_ref".to_string()
     } else {
-        format!("the free-fall speed sqrt(2 |F| L) over L = {l_max:.3e} m")
+        format!("the larger of the inflow speed and the free-fall speed sqrt(2 |F| L) over L = {l_max:.3e} m")
     };
     if c < 10.0 * u_ref {
         return Err(ck.fail(
@@ -369,7 +404,41 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
         boundary: out.boundary,
     };
 
+    let until = raw.until;
+    if until == super::Until::Filled && inflow.is_none() {
+        return Err(ck.fail(
+            "until",
+            "\"filled\"",
+            "filling needs an inflow (the \"inflow\" field)",
+        ));
+    }
+    let full_fraction = raw.fill.full_fraction;
+    if !(full_fraction > 0.0 && full_fraction <= 1.0) {
+        return Err(ck.fail("fill.full_fraction", full_fraction, "must lie in (0, 1]"));
+    }
+    let cavity_volume = match &geometry {
+        Geometry::Mesh { surface, .. } => surface.report.volume as Real,
+        Geometry::Pipe { radius, length } => {
+            std::f64::consts::PI as Real * radius * radius * length
+        }
+    };
+    let fill_interval = match raw.fill.interval {
+        Some(iv) => ck.positive("fill.interval", iv, "the fill-map interval (s)")?,
+        None => match inflow {
+            Some(i) => 0.005 * cavity_volume / (i.speed * i.area),
+            None => t_end / 200.0,
+        },
+    };
     Ok(Scene {
+        inflow,
+        initial: raw.initial.unwrap_or(if inflow.is_some() {
+            super::InitialFill::Empty
+        } else {
+            super::InitialFill::Full
+        }),
+        until,
+        full_fraction: full_fraction as Real,
+        fill_interval,
         name: raw.name.unwrap_or_else(|| stem(file)),
         description: raw.description.unwrap_or_default(),
         source: file.to_string(),
