@@ -65,6 +65,33 @@ impl Gate {
         self.plane().map(|p| p.2).unwrap_or(0.0)
     }
 
+    /// Shape of a developed inflow profile at a point of the gate (any point projecting into
+    /// it): zero on the outline, largest in the middle. A rectangle takes the product of two
+    /// parabolas across its sides, a disc the Poiseuille paraboloid. Callers normalise it to
+    /// the flow rate.
+    pub fn profile(&self, q: [f64; 3]) -> f64 {
+        match self {
+            Gate::Rectangle { min, max } => (0..3)
+                .filter(|&a| max[a] > min[a])
+                .map(|a| {
+                    let x = 2.0 * (q[a] - min[a]) / (max[a] - min[a]) - 1.0;
+                    (1.0 - x * x).max(0.0)
+                })
+                .product(),
+            Gate::Disc {
+                centre,
+                normal,
+                radius,
+            } => {
+                let l = normal.iter().map(|c| c * c).sum::<f64>().sqrt();
+                let d: [f64; 3] = std::array::from_fn(|a| q[a] - centre[a]);
+                let along = (0..3).map(|a| d[a] * normal[a] / l).sum::<f64>();
+                let r2 = d.iter().map(|c| c * c).sum::<f64>() - along * along;
+                (1.0 - r2 / (radius * radius)).max(0.0)
+            }
+        }
+    }
+
     /// Centre, unit normal (not yet oriented) and area.
     fn plane(&self) -> Result<([f64; 3], [f64; 3], f64), GateError> {
         match self {

@@ -24,6 +24,7 @@ mod output;
 pub mod particles;
 pub mod passes;
 pub mod reference;
+pub mod render;
 pub mod run;
 pub mod scene;
 mod simulation;

@@ -113,7 +113,7 @@ pub fn run(
     if let Some(w) = writer.as_mut() {
         if let Some(f) = &fill {
             w.write_fill(f, sim.time())?;
-            w.finish_fill(f)?;
+            w.finish_fill(f, sim.scene().dx)?;
         }
         summary.write(&w.dir().join("summary.json"))?;
     }

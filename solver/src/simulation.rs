@@ -9,7 +9,7 @@ use crate::neighbors::{for_each_neighbour, CellGrid, CellList, MinImage, NoWrap,
 use crate::particles::{kind, BoundarySet, FluidSet};
 use crate::passes::boundary::{self, FluidNear, WallState};
 use crate::passes::velocity_gradient::{self, ShearState};
-use crate::passes::{momentum, FluidView, StepContext, WallView};
+use crate::passes::{self, momentum, FluidView, StepContext, WallView};
 use crate::scene::{Field, Geometry, Inflow, InitialFill, PressureForm, Scene, ViscousForm};
 use crate::timestep::{stable_dt, Limit};
 use rayon::prelude::*;
@@ -54,6 +54,20 @@ struct Workspace {
     tmp_k: Vec<u8>,
 }
 
+impl InflowState {
+    /// Speed of the buffer column through `x` at time `t` (developed profile), m/s.
+    fn speed(&self, x: &Vec3, t: Real) -> Real {
+        let q = [x.x as f64, x.y as f64, x.z as f64];
+        self.gate.profile(q) as Real * self.profile_scale * self.spec.speed_at(t) / self.spec.speed
+    }
+
+    /// Its rate of change, m/s^2.
+    fn accel(&self, x: &Vec3, t: Real) -> Real {
+        let q = [x.x as f64, x.y as f64, x.z as f64];
+        self.gate.profile(q) as Real * self.profile_scale * self.spec.accel_at(t) / self.spec.speed
+    }
+}
+
 impl Workspace {
     /// Appends the per-particle slots of one new fluid particle with acceleration `acc`.
     fn grow_by_one(&mut self, acc: Vec3, stress: bool) {
@@ -75,9 +89,13 @@ impl Workspace {
 }
 
 /// The inflow gate of a filling scene.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct InflowState {
     spec: Inflow,
+    gate: sprue_mesher::Gate,
+    /// Speed at profile value 1 once the ramp is over, m/s: the profile times this carries
+    /// the flow rate U A.
+    profile_scale: Real,
     /// Unit normal of the gate, into the cavity.
     normal: Vec3,
     /// A point of the gate face, m.
@@ -145,8 +163,15 @@ impl Simulation {
             let report = open_gate(cavity.as_ref(), &mut nodes, gate)?;
             if let Some(spec) = scene.inflow {
                 buffer = place_inflow_buffer(&lattice, &mut nodes, gate, &report, layers).nodes;
+                // Normalise the developed profile over the buffer's columns (one layer of
+                // them) so that the discrete flow rate is exactly U A.
+                let columns: f64 =
+                    buffer.iter().map(|&q| gate.profile(q)).sum::<f64>() / layers as f64;
+                let scale = spec.speed as f64 * spec.area as f64 / (columns * dx * dx);
                 inflow = Some(InflowState {
                     spec,
+                    gate: gate.clone(),
+                    profile_scale: scale as Real,
                     normal: vec3(report.inward_normal),
                     centre: vec3(report.centre),
                     depth: (layers as f64 * dx) as Real,
@@ -360,16 +385,15 @@ impl Simulation {
     /// continuity equation the buffer would compress against its own channel walls.
     fn prescribe_inflow(&mut self, t: Real) {
         let Some(inf) = &self.inflow else { return };
-        let a = inf.normal * inf.spec.accel_at(t);
-        let (kind, ws) = (&self.fluid.kind, &mut self.ws);
+        let (f, ws) = (&self.fluid, &mut self.ws);
         ws.acc_new
             .par_iter_mut()
             .zip(ws.drho_new.par_iter_mut())
-            .zip(kind.par_iter())
+            .enumerate()
             .with_min_len(4096)
-            .for_each(|((acc, drho), &k)| {
-                if k == kind::INFLOW {
-                    *acc = a;
+            .for_each(|(i, (acc, drho))| {
+                if f.kind[i] == kind::INFLOW {
+                    *acc = inf.normal * inf.accel(&f.pos[i], t);
                     *drho = 0.0;
                 }
             });
@@ -381,8 +405,6 @@ impl Simulation {
         let Some(inf) = self.inflow.as_mut() else {
             return;
         };
-        let v = inf.normal * inf.spec.speed_at(self.time);
-        let a = inf.normal * inf.spec.accel_at(self.time);
         let n = self.fluid.len();
         for i in 0..n {
             if self.fluid.kind[i] != kind::INFLOW
@@ -393,8 +415,10 @@ impl Simulation {
             self.fluid.kind[i] = kind::FLUID;
             inf.released += 1;
             let f = &mut self.fluid;
-            f.pos.push(f.pos[i] - inf.normal * inf.depth);
-            f.vel.push(v);
+            let seed = f.pos[i] - inf.normal * inf.depth;
+            let a = inf.normal * inf.accel(&seed, self.time);
+            f.pos.push(seed);
+            f.vel.push(inf.normal * inf.speed(&seed, self.time));
             f.rho.push(self.scene.rho0);
             f.mass.push(f.mass[i]);
             f.id.push(self.next_id);
@@ -453,7 +477,23 @@ impl Simulation {
             boundary_start: &self.boundary_cells.start,
             wrap,
             body_force: scene.body_force,
+            density_diffusion: scene.density_diffusion * self.kernel.h() * scene.eos.sound_speed(),
         };
+        if self.inflow.is_some() {
+            // The buffer's pressure (and density) from the fluid in front of it.
+            ws.tmp_r.resize(ws.p.len(), 0.0);
+            let kinds = &self.fluid.kind;
+            passes::inflow::extrapolate_pressure(
+                &ctx,
+                &ws.pos_new,
+                kinds,
+                &ws.p,
+                &eos,
+                &mut ws.tmp_r,
+                &mut ws.rho_pred,
+            );
+            std::mem::swap(&mut ws.p, &mut ws.tmp_r);
+        }
         if feat.walls {
             let near = FluidNear {
                 pos: &ws.pos_new,
@@ -523,11 +563,21 @@ impl Simulation {
         };
         let (acc, drho) = (&mut ws.acc_new, &mut ws.drho_new);
         let consistent = scene.pressure_form == PressureForm::Consistent;
-        match (consistent, feat.stress) {
-            (false, false) => momentum::rates::<W, false, false>(&ctx, &fluid, &wall, acc, drho),
-            (false, true) => momentum::rates::<W, false, true>(&ctx, &fluid, &wall, acc, drho),
-            (true, false) => momentum::rates::<W, true, false>(&ctx, &fluid, &wall, acc, drho),
-            (true, true) => momentum::rates::<W, true, true>(&ctx, &fluid, &wall, acc, drho),
+        let diffusion = scene.density_diffusion > 0.0;
+        macro_rules! rates {
+            ($c:literal, $s:literal, $d:literal) => {
+                momentum::rates::<W, $c, $s, $d>(&ctx, &fluid, &wall, acc, drho)
+            };
+        }
+        match (consistent, feat.stress, diffusion) {
+            (false, false, false) => rates!(false, false, false),
+            (false, true, false) => rates!(false, true, false),
+            (true, false, false) => rates!(true, false, false),
+            (true, true, false) => rates!(true, true, false),
+            (false, false, true) => rates!(false, false, true),
+            (false, true, true) => rates!(false, true, true),
+            (true, false, true) => rates!(true, false, true),
+            (true, true, true) => rates!(true, true, true),
         }
     }
 
@@ -591,6 +641,7 @@ impl Simulation {
             boundary_start: &self.boundary_cells.start,
             wrap,
             body_force: self.scene.body_force,
+            density_diffusion: 0.0,
         };
         let wall = WallView {
             pos: &self.boundary.pos,

@@ -5,6 +5,7 @@
 //! number of threads. Passes read a [`StepContext`] plus particle views and write output slices.
 
 pub mod boundary;
+pub mod inflow;
 pub mod momentum;
 pub mod velocity_gradient;
 
@@ -30,6 +31,8 @@ pub struct StepContext<'a, W: Wrap> {
     pub wrap: W,
     /// Body force per unit mass (gravity included), m/s^2.
     pub body_force: Vec3,
+    /// Density-diffusion coefficient `delta h c`, m^2/s (0: off).
+    pub density_diffusion: Real,
 }
 
 impl<W: Wrap> StepContext<'_, W> {

@@ -12,6 +12,8 @@
 //!   Morris et al. (1997) form:
 //!   `sum_b m_b (mu_a + mu_b) (x_ab . grad_a W_ab) / (rho_a rho_b (r^2 + 0.01 h^2)) v_ab`,
 //!   with `mu_b = mu_a` and the ghost velocity for a boundary neighbour.
+//! - Density diffusion (delta-SPH, Molteni & Colagrossi 2009), when on:
+//!   `delta h c sum_b V_b 2 (rho_a - rho_b) (x_ab . grad_a W_ab) / (r^2 + 0.01 h^2)`, fluid pairs only.
 //! - Plus the body force.
 //!
 //! The forms are compile-time parameters, so a pair pays only for the terms its scene uses.
@@ -24,8 +26,9 @@ use rayon::prelude::*;
 /// Computes `dv/dt` and `d rho/dt` of every fluid particle.
 ///
 /// `CONSISTENT` picks the consistent pressure gradient over the symmetric one; `STRESS` picks
-/// the stress-form viscous term over the Morris one.
-pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool>(
+/// the stress-form viscous term over the Morris one; `DIFFUSION` adds delta-SPH density diffusion
+/// with coefficient `ctx.density_diffusion` (delta h c).
+pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool, const DIFFUSION: bool>(
     ctx: &StepContext<'_, W>,
     fluid: &FluidView<'_>,
     wall: &WallView<'_>,
@@ -147,6 +150,7 @@ mod tests {
             boundary_start: &cloud.no_boundary,
             wrap: NoWrap,
             body_force: Vec3::zeros(),
+            density_diffusion: 0.0,
         };
         let fluid = FluidView {
             pos: &cloud.pos,
@@ -167,7 +171,7 @@ mod tests {
         };
         let mut acc = vec![Vec3::zeros(); n];
         let mut drho = vec![0.0; n];
-        rates::<NoWrap, CONSISTENT, STRESS>(&ctx, &fluid, &wall, &mut acc, &mut drho);
+        rates::<NoWrap, CONSISTENT, STRESS, false>(&ctx, &fluid, &wall, &mut acc, &mut drho);
         let total: Vec3 = acc.iter().zip(&mass).map(|(a, m)| a * *m).sum();
         let scale: Real = acc.iter().zip(&mass).map(|(a, m)| a.norm() * m).sum();
         total.norm() / scale

@@ -154,6 +154,7 @@ mod lattice_tests {
             boundary_start: &cloud.no_boundary,
             wrap: NoWrap,
             body_force: Vec3::zeros(),
+            density_diffusion: 0.0,
         };
         let fluid = FluidView {
             pos: &cloud.pos,

@@ -108,6 +108,8 @@ pub struct Scene {
     pub full_fraction: Real,
     /// Time between fill-map updates, s.
     pub fill_interval: Real,
+    /// delta of the delta-SPH density diffusion (0: off).
+    pub density_diffusion: Real,
 }
 
 /// Inflow through the gate (METHOD.md section 7).

@@ -42,6 +42,8 @@ pub struct RawScene {
     pub until: Until,
     #[serde(default)]
     pub fill: RawFill,
+    #[serde(default)]
+    pub density_diffusion: f64,
 }
 
 /// Inflow through the gate.

@@ -429,7 +429,20 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
             None => t_end / 200.0,
         },
     };
+    let density_diffusion = ck.non_negative(
+        "density_diffusion",
+        raw.density_diffusion,
+        "the delta-SPH coefficient delta (0.1 is usual)",
+    )?;
+    if density_diffusion > 1.0 {
+        return Err(ck.fail(
+            "density_diffusion",
+            density_diffusion,
+            "delta above 1 over-diffuses the density; 0.1 is usual",
+        ));
+    }
     Ok(Scene {
+        density_diffusion,
         inflow,
         initial: raw.initial.unwrap_or(if inflow.is_some() {
             super::InitialFill::Empty
