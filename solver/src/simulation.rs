@@ -478,6 +478,11 @@ impl Simulation {
             wrap,
             body_force: scene.body_force,
             density_diffusion: scene.density_diffusion * self.kernel.h() * scene.eos.sound_speed(),
+            repulsion: if scene.wall_repulsion {
+                (4.0 * scene.u_ref * scene.u_ref, scene.dx)
+            } else {
+                (0.0, 0.0)
+            },
         };
         if self.inflow.is_some() {
             // The buffer's pressure (and density) from the fluid in front of it.
@@ -516,6 +521,7 @@ impl Simulation {
             v_ghost: &ws.wall_v,
             tau: &[],
             volume: self.boundary.volume,
+            kind: &self.boundary.kind,
         };
         if feat.shear_in_step {
             let fluid = FluidView {
@@ -551,6 +557,7 @@ impl Simulation {
             v_ghost: &ws.wall_v,
             tau: &ws.wall_tau,
             volume: self.boundary.volume,
+            kind: &self.boundary.kind,
         };
         let fluid = FluidView {
             pos: &ws.pos_new,
@@ -642,6 +649,7 @@ impl Simulation {
             wrap,
             body_force: self.scene.body_force,
             density_diffusion: 0.0,
+            repulsion: (0.0, 0.0),
         };
         let wall = WallView {
             pos: &self.boundary.pos,
@@ -650,6 +658,7 @@ impl Simulation {
             v_ghost: &ws.wall_v,
             tau: &[],
             volume: self.boundary.volume,
+            kind: &self.boundary.kind,
         };
         let fluid = FluidView {
             pos: &self.fluid.pos,

@@ -33,6 +33,8 @@ pub struct StepContext<'a, W: Wrap> {
     pub body_force: Vec3,
     /// Density-diffusion coefficient `delta h c`, m^2/s (0: off).
     pub density_diffusion: Real,
+    /// Strength D of the Lennard-Jones wall repulsion, m^2/s^2 (0: off), and its range r0, m.
+    pub repulsion: (Real, Real),
 }
 
 impl<W: Wrap> StepContext<'_, W> {
@@ -78,6 +80,8 @@ pub struct WallView<'a> {
     pub tau: &'a [Mat3],
     /// Volume of a boundary particle, m^3.
     pub volume: Real,
+    /// Kind of each boundary particle (wall or dummy); empty when no pass needs it.
+    pub kind: &'a [u8],
 }
 
 /// Small particle clouds for the passes' unit tests.

@@ -14,6 +14,9 @@
 //!   with `mu_b = mu_a` and the ghost velocity for a boundary neighbour.
 //! - Density diffusion (delta-SPH, Molteni & Colagrossi 2009), when on:
 //!   `delta h c sum_b V_b 2 (rho_a - rho_b) (x_ab . grad_a W_ab) / (r^2 + 0.01 h^2)`, fluid pairs only.
+//! - Lennard-Jones repulsion from the wall layer, when on (METHOD.md section 4, a backstop
+//!   against penetration at fast fronts and high-pressure corners):
+//!   `D [ (r0/r)^12 - (r0/r)^4 ] x_ab / r^2` for wall particles closer than r0 = dx.
 //! - Plus the body force.
 //!
 //! The forms are compile-time parameters, so a pair pays only for the terms its scene uses.
@@ -151,6 +154,7 @@ mod tests {
             wrap: NoWrap,
             body_force: Vec3::zeros(),
             density_diffusion: 0.0,
+            repulsion: (0.0, 0.0),
         };
         let fluid = FluidView {
             pos: &cloud.pos,

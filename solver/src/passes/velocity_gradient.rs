@@ -155,6 +155,7 @@ mod lattice_tests {
             wrap: NoWrap,
             body_force: Vec3::zeros(),
             density_diffusion: 0.0,
+            repulsion: (0.0, 0.0),
         };
         let fluid = FluidView {
             pos: &cloud.pos,

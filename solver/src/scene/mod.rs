@@ -92,6 +92,8 @@ pub struct Scene {
     pub viscous_form: ViscousForm,
     /// No-slip treatment at walls.
     pub no_slip: NoSlip,
+    /// Lennard-Jones repulsion from the wall layer.
+    pub wall_repulsion: bool,
     /// Time-step safety factors.
     pub time_step: TimeStepFactors,
     /// Largest `|rho/rho0 - 1|` before the run is stopped as unstable.

@@ -216,6 +216,9 @@ pub enum NoSlipRaw {
 pub struct RawWalls {
     #[serde(default)]
     pub no_slip: NoSlipRaw,
+    /// Lennard-Jones repulsion from the wall layer (D = (2 u_ref)^2, r0 = dx).
+    #[serde(default)]
+    pub repulsion: bool,
 }
 
 #[derive(Debug, Deserialize)]

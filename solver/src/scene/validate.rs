@@ -467,6 +467,7 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
         u_ref,
         pressure_form: raw.momentum.pressure,
         viscous_form: raw.momentum.viscosity,
+        wall_repulsion: raw.walls.repulsion,
         no_slip: match raw.walls.no_slip {
             NoSlipRaw::Ghost => NoSlip::Ghost,
             NoSlipRaw::Zero => NoSlip::Zero,
