@@ -172,6 +172,7 @@ mod tests {
             v_ghost: &[],
             tau: &[],
             volume: 1.0,
+            kind: &[],
         };
         let mut acc = vec![Vec3::zeros(); n];
         let mut drho = vec![0.0; n];

@@ -173,6 +173,7 @@ mod lattice_tests {
             v_ghost: &[],
             tau: &[],
             volume: 1.0,
+            kind: &[],
         };
         let (mut gdot, mut mu) = (vec![0.0; np], vec![0.0; np]);
         let model = ViscosityModel::Newtonian { nu: 1e-3 };
