@@ -311,6 +311,7 @@ impl Simulation {
         sim.ws.vel_pred.copy_from_slice(&sim.fluid.vel);
         sim.ws.rho_pred.copy_from_slice(&sim.fluid.rho);
         sim.evaluate();
+        sim.prescribe_inflow(0.0);
         std::mem::swap(&mut sim.ws.acc, &mut sim.ws.acc_new);
         std::mem::swap(&mut sim.ws.drho, &mut sim.ws.drho_new);
         sim.stats.a_max = sim.ws.acc.iter().map(|a| a.norm()).fold(0.0, Real::max);
