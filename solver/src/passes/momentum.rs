@@ -24,6 +24,7 @@
 use super::{FluidView, StepContext, WallView, MIN_CHUNK};
 use crate::math::{Real, Vec3};
 use crate::neighbors::{for_each_neighbour, Wrap};
+use crate::particles::kind;
 use rayon::prelude::*;
 
 /// Computes `dv/dt` and `d rho/dt` of every fluid particle.
@@ -41,6 +42,7 @@ pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool, const DIFFUSIO
     let k = ctx.kernel;
     let r2max = ctx.support2();
     let eta2 = 0.01 * k.h() * k.h();
+    let (d_lj, r0) = ctx.repulsion;
     acc.par_iter_mut()
         .zip(drho.par_iter_mut())
         .enumerate()
@@ -102,6 +104,11 @@ pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool, const DIFFUSIO
                         pa_rho2 + p_b / (rho_b * rho_b)
                     };
                     dv -= g * (m_b * pterm);
+                    if d_lj > 0.0 && r2 < r0 * r0 && wall.kind[w] == kind::WALL {
+                        let q2 = r0 * r0 / r2;
+                        let q4 = q2 * q2;
+                        dv += d * (d_lj * (q4 * q4 * q4 - q4) / r2);
+                    }
                     if STRESS {
                         let t = fluid.tau[a] / (rho_a * rho_a) + wall.tau[w] / (rho_b * rho_b);
                         dv += (t * g) * m_b;
