@@ -190,13 +190,14 @@ impl Simulation {
         let n_fluid = pos.len();
         pos.extend(buffer.iter().map(|&p| vec3(p)));
         let n = pos.len();
-        let v_gate = inflow
-            .as_ref()
-            .map_or(Vec3::zeros(), |i| i.normal * i.spec.speed_at(0.0));
+        let vel = (0..n)
+            .map(|i| match &inflow {
+                Some(inf) if i >= n_fluid => inf.normal * inf.speed(&pos[i], 0.0),
+                _ => Vec3::zeros(),
+            })
+            .collect();
         let mut fluid = FluidSet {
-            vel: (0..n)
-                .map(|i| if i < n_fluid { Vec3::zeros() } else { v_gate })
-                .collect(),
+            vel,
             pos,
             rho: vec![rho0; n],
             mass: vec![rho0 * volume; n],

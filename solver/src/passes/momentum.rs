@@ -69,6 +69,10 @@ pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool, const DIFFUSIO
                     let (m_b, rho_b, p_b) = (fluid.mass[b], fluid.rho[b], fluid.p[b]);
                     let vab = va - fluid.vel[b];
                     dr += m_b * vab.dot(&g);
+                    if DIFFUSION {
+                        let psi = 2.0 * (m_b / rho_b) * (rho_a - rho_b) * r2 * f / (r2 + eta2);
+                        dr += ctx.density_diffusion * psi;
+                    }
                     let pterm = if CONSISTENT {
                         (p_b - p_a) / (rho_a * rho_b)
                     } else {
