@@ -205,3 +205,107 @@ mod tests {
         assert!(consistent > 1e-6, "{consistent}");
     }
 }
+
+#[cfg(test)]
+mod term_tests {
+    use super::*;
+    use crate::kernel::QuinticSpline;
+    use crate::neighbors::{CellGrid, CellList, NoWrap};
+    use crate::particles::kind;
+
+    /// Two fluid particles (one denser) at rest, and optionally one wall particle: the rates.
+    fn pair_rates<const DIFFUSION: bool>(
+        wall_at: Option<Vec3>,
+        repulsion: (Real, Real),
+    ) -> (Vec<Vec3>, Vec<Real>) {
+        let h = 1.0;
+        let pos = vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.8, 0.0, 0.0)];
+        let grid = CellGrid::new(Vec3::repeat(-4.0), Vec3::repeat(4.0), 3.0 * h, [false; 3]);
+        let mut cells = CellList::default();
+        assert!(cells.sort(&grid, &pos).is_none());
+        let wall_pos: Vec<Vec3> = wall_at.into_iter().collect();
+        let mut wcells = CellList::default();
+        let _ = wcells.sort(&grid, &wall_pos);
+        let ctx = StepContext {
+            kernel: QuinticSpline::new(h),
+            grid: &grid,
+            fluid_start: &cells.start,
+            boundary_start: &wcells.start,
+            wrap: NoWrap,
+            body_force: Vec3::zeros(),
+            density_diffusion: 0.5,
+            repulsion,
+        };
+        let (vel, rho, mass) = (
+            vec![Vec3::zeros(); 2],
+            vec![1000.0, 1010.0],
+            vec![1000.0; 2],
+        );
+        let (p, mu) = (vec![0.0; 2], vec![0.0; 2]);
+        let fluid = FluidView {
+            pos: &pos,
+            vel: &vel,
+            rho: &rho,
+            mass: &mass,
+            p: &p,
+            mu: &mu,
+            tau: &[],
+        };
+        let nw = wall_pos.len();
+        let (wp, wr, wv, wk) = (
+            vec![0.0; nw],
+            vec![1000.0; nw],
+            vec![Vec3::zeros(); nw],
+            vec![kind::WALL; nw],
+        );
+        let wall = WallView {
+            pos: &wall_pos,
+            p: &wp,
+            rho: &wr,
+            v_ghost: &wv,
+            tau: &[],
+            volume: 1.0,
+            kind: &wk,
+        };
+        let (mut acc, mut drho) = (vec![Vec3::zeros(); 2], vec![0.0; 2]);
+        rates::<NoWrap, false, false, DIFFUSION>(&ctx, &fluid, &wall, &mut acc, &mut drho);
+        (acc, drho)
+    }
+
+    #[test]
+    fn density_diffusion_moves_density_toward_the_neighbours() {
+        let (_, off) = pair_rates::<false>(None, (0.0, 0.0));
+        assert_eq!(
+            off,
+            vec![0.0, 0.0],
+            "at rest, continuity alone changes nothing"
+        );
+        let (_, on) = pair_rates::<true>(None, (0.0, 0.0));
+        assert!(
+            on[0] > 0.0 && on[1] < 0.0,
+            "the lighter particle gains, the denser loses: {on:?}"
+        );
+        // The term is antisymmetric in V_a V_b: sum_a V_a d rho_a/dt vanishes.
+        let weighted = on[0] / 1000.0 + on[1] / 1010.0;
+        assert!(
+            weighted.abs() < 1e-12 * on[0].abs(),
+            "volume-weighted sum {weighted}: {on:?}"
+        );
+    }
+
+    #[test]
+    fn wall_repulsion_pushes_fluid_away_from_the_wall_layer() {
+        let wall = Some(Vec3::new(-0.5, 0.0, 0.0));
+        let (off, _) = pair_rates::<false>(wall, (0.0, 0.0));
+        let (on, _) = pair_rates::<false>(wall, (4.0, 1.0));
+        // Particle 0 is 0.5 from the wall particle, inside r0 = 1: pushed in +x.
+        assert!(
+            on[0].x - off[0].x > 1.0,
+            "repulsion {} vs {}",
+            on[0].x,
+            off[0].x
+        );
+        // Particle 1 is 1.3 away, beyond r0: untouched.
+        assert_eq!(on[1], off[1]);
+    }
+}
