@@ -7,8 +7,13 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// The default case, embedded so that `sprue run` works anywhere.
-pub const DEFAULT_SCENE: &str = include_str!("../../molds/poiseuille.json");
+/// The default case, embedded so that `sprue run` works anywhere: filling the thin plate mold
+/// (CASES.md case 5) at dx = 0.5 mm.
+pub const DEFAULT_SCENE: &str = include_str!("../../molds/thin_plate.json");
+/// The default case's mold (millimetres).
+pub const DEFAULT_MOLD: &[u8] = include_bytes!("../../molds/thin_plate.stl");
+/// Name of the default case (its output folder under `out/`).
+const DEFAULT_NAME: &str = "thin_plate";
 
 #[derive(Parser)]
 #[command(
@@ -23,7 +28,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scene (without one, the embedded default: Newtonian start-up pipe flow, R/dx = 8).
+    /// Run a scene (without one, the embedded default: filling the thin plate mold, dx = 0.5 mm).
     Run {
         #[command(flatten)]
         scene: SceneArgs,
@@ -78,10 +83,22 @@ struct SceneArgs {
 }
 
 impl SceneArgs {
-    fn load(&self) -> anyhow::Result<Scene> {
+    /// Loads the scene; without one, writes the embedded default scene and its mold into
+    /// `default_dir` (so the run is reproducible from the files there) and loads that.
+    fn load(&self, default_dir: &std::path::Path) -> anyhow::Result<Scene> {
         Ok(match &self.scene {
             Some(path) => Scene::load(path, &self.set)?,
-            None => Scene::from_json(DEFAULT_SCENE, "<embedded molds/poiseuille.json>", &self.set)?,
+            None => {
+                std::fs::create_dir_all(default_dir)
+                    .with_context(|| format!("cannot create {}", default_dir.display()))?;
+                let scene = default_dir.join(format!("{DEFAULT_NAME}.json"));
+                std::fs::write(&scene, DEFAULT_SCENE)
+                    .with_context(|| format!("cannot write {}", scene.display()))?;
+                let mold = default_dir.join(format!("{DEFAULT_NAME}.stl"));
+                std::fs::write(&mold, DEFAULT_MOLD)
+                    .with_context(|| format!("cannot write {}", mold.display()))?;
+                Scene::load(&scene, &self.set)?
+            }
         })
     }
 }
@@ -102,7 +119,10 @@ pub fn main() -> anyhow::Result<()> {
                     .build_global()
                     .context("cannot set the thread count")?;
             }
-            let scene = scene.load()?;
+            let default_dir = out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("out").join(DEFAULT_NAME));
+            let scene = scene.load(&default_dir)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
             let name = scene.name.clone();
             if !quiet {
@@ -139,10 +159,21 @@ pub fn main() -> anyhow::Result<()> {
                     "output: {0}/particles.pvd (open in ParaView), {0}/series.csv, {0}/summary.json",
                     out.display()
                 );
+                if let Some(f) = &s.fill {
+                    let state = f.fill_time_s.map_or("short shot".to_string(), |t| {
+                        format!("filled at t = {t:.4} s")
+                    });
+                    println!(
+                        "filling: {state} (V/Q = {:.4} s), fill fraction {:.2} %; pictures {d}/fill_time.svg and {d}/fill_history.svg, fill-time map {d}/fill_time.vtu",
+                        f.expected_fill_time_s,
+                        100.0 * f.fill_fraction,
+                        d = out.display(),
+                    );
+                }
             }
             Ok(())
         }
-        Command::Check { scene } => check(&scene.load()?),
+        Command::Check { scene } => check(&scene.load(&PathBuf::from("out").join(DEFAULT_NAME))?),
         Command::Mesh {
             mesh,
             dx,

@@ -20,8 +20,10 @@ fn temp_dir(name: &str) -> std::path::PathBuf {
 #[test]
 fn run_writes_frames_collection_series_and_summary() {
     let out = temp_dir("run");
+    let pipe = Path::new(env!("CARGO_MANIFEST_DIR")).join("../molds/poiseuille.json");
     let o = sprue(&[
         "run",
+        pipe.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
         "--set",
@@ -103,7 +105,13 @@ fn check_prints_counts_dt_and_estimate() {
 
 #[test]
 fn bad_scene_exits_non_zero_with_the_field() {
-    let o = sprue(&["check", "--set", "fluid.viscosity.nu=-1"]);
+    let pipe = Path::new(env!("CARGO_MANIFEST_DIR")).join("../molds/poiseuille.json");
+    let o = sprue(&[
+        "check",
+        pipe.to_str().unwrap(),
+        "--set",
+        "fluid.viscosity.nu=-1",
+    ]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(

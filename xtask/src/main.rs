@@ -18,8 +18,8 @@ tasks:
   validate [SUITE...] [--full]   run validation suites against closed-form solutions and write
                                  target/validation/<suite>/report.md with SVG plots; exits
                                  non-zero when a case misses its bound.
-                                 suites: poiseuille (default: all)
-                                 --full  add the fine resolutions (R/dx = 24, 32)
+                                 suites: poiseuille, filling (default: all)
+                                 --full  add the fine resolutions (R/dx = 24, 32; dx = 0.25 mm)
   bench [mesh]                   benchmarks (they measure, never assert): target/bench/<suite>.md
   molds                          regenerate molds/thin_plate.{stl,obj} and molds/z_mold.{stl,obj}
 ";

@@ -1,6 +1,7 @@
 //! `cargo xtask validate`: runs the validation suites, writes their reports and
 //! `target/xtask/validate.json`, and fails when a case misses its bound.
 
+mod filling;
 mod poiseuille;
 
 use crate::report;
@@ -16,7 +17,7 @@ pub struct Outcome {
     pub results: serde_json::Value,
 }
 
-const SUITES: &[&str] = &["poiseuille"];
+const SUITES: &[&str] = &["poiseuille", "filling"];
 
 pub fn main(args: &[String]) -> anyhow::Result<()> {
     let full = args.iter().any(|a| a == "--full");
@@ -32,6 +33,7 @@ pub fn main(args: &[String]) -> anyhow::Result<()> {
     for s in suites {
         let out = match s {
             "poiseuille" => poiseuille::run(full)?,
+            "filling" => filling::run_suite(full)?,
             other => anyhow::bail!("unknown suite `{other}`; suites: {}", SUITES.join(", ")),
         };
         outcomes.push(out);

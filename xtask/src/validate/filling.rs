@@ -1,0 +1,207 @@
+//! CASES.md cases 5 and 6: filling the thin plate and the Z-shaped mold.
+//!
+//! Bounds: fill time within 5 % of V/Q; the mass in the cavity equals the mass released
+//! through the gate, which equals rho0 Q t to within one buffer layer; no fluid particle outside
+//! the cavity by more than dx/2; the thin plate's front symmetric about y = 0 (front positions on
+//! the two sides within 2 dx); the Z mold filled (its front turned both corners).
+
+#![allow(clippy::unnecessary_cast)] // Real -> f64 casts matter with the f32 feature.
+
+use super::Outcome;
+use crate::report;
+use sprue::particles::kind;
+use sprue::run::{run, Progress, RunOptions};
+use sprue::Scene;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+const OUT: &str = "target/validation/filling";
+
+/// Inside a union of axis-aligned boxes (mm, z in [0, 2]), expanded by `tol` mm.
+fn inside(boxes: &[[f64; 4]], p: [f64; 3], tol: f64) -> bool {
+    let [x, y, z] = p.map(|c| c * 1e3);
+    (-tol..=2.0 + tol).contains(&z)
+        && boxes
+            .iter()
+            .any(|b| x >= b[0] - tol && x <= b[1] + tol && y >= b[2] - tol && y <= b[3] + tol)
+}
+
+struct Case {
+    name: &'static str,
+    scene: &'static str,
+    /// x0, x1, y0, y1 of the cavity's boxes, mm.
+    boxes: &'static [[f64; 4]],
+    expected_fill: f64,
+    symmetric: bool,
+}
+
+const CASES: &[Case] = &[
+    Case {
+        name: "thin plate",
+        scene: "molds/thin_plate.json",
+        boxes: &[[-5.0, 0.0, -2.0, 2.0], [0.0, 40.0, -10.0, 10.0]],
+        expected_fill: 0.205,
+        symmetric: true,
+    },
+    Case {
+        name: "Z mold",
+        scene: "molds/z_mold.json",
+        boxes: &[
+            [-5.0, 0.0, 33.0, 37.0],
+            [0.0, 25.0, 30.0, 40.0],
+            [15.0, 25.0, 0.0, 40.0],
+            [15.0, 40.0, 0.0, 10.0],
+        ],
+        expected_fill: 0.180,
+        symmetric: false,
+    },
+];
+
+pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
+    let mut md = String::from("# Filling validation (CASES.md cases 5 and 6)\n\n");
+    let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
+    let mut checks = Vec::new();
+    let mut results = Vec::new();
+    let dxs: &[f64] = if full { &[5e-4, 2.5e-4] } else { &[5e-4] };
+    for case in CASES {
+        for &dx in dxs {
+            let out = PathBuf::from(OUT).join(format!(
+                "{}_{}",
+                case.name.replace(' ', "_"),
+                (dx * 1e6) as u32
+            ));
+            let scene = Scene::load(Path::new(case.scene), &[format!("dx={dx:e}")])?;
+            let (rho0, m) = (scene.rho0 as f64, scene.rho0 as f64 * dx.powi(3));
+            let inflow = scene.inflow.expect("filling scenes have an inflow");
+            let layer = inflow.area as f64 / (dx * dx) * m;
+            let (mut worst_mass, mut worst_release, mut leaked, mut asym) =
+                (0.0f64, 0.0f64, 0usize, 0.0f64);
+            let opts = RunOptions {
+                out_dir: Some(out.clone()),
+                progress: Progress::Auto,
+            };
+            let summary = run(scene, &opts, |sim| {
+                let f = sim.fluid();
+                let t = sim.time() as f64;
+                let cavity: f64 = f
+                    .mass
+                    .iter()
+                    .zip(&f.kind)
+                    .filter(|(_, &k)| k == kind::FLUID)
+                    .map(|(&m, _)| m as f64)
+                    .sum();
+                let released = sim.released() as f64 * m;
+                worst_mass = worst_mass.max((cavity - released).abs());
+                worst_release =
+                    worst_release.max((released - rho0 * inflow.volume_by(t as _) as f64).abs());
+                leaked = leaked.max(
+                    f.pos
+                        .iter()
+                        .zip(&f.kind)
+                        .filter(|(p, &k)| {
+                            k == kind::FLUID
+                                && !inside(
+                                    case.boxes,
+                                    [p.x as f64, p.y as f64, p.z as f64],
+                                    0.5 * dx * 1e3,
+                                )
+                        })
+                        .count(),
+                );
+                if case.symmetric {
+                    // Front on each side: the furthest x of the melt along y = +-5 mm.
+                    let front = |side: f64| {
+                        f.pos
+                            .iter()
+                            .zip(&f.kind)
+                            .filter(|(p, &k)| k == kind::FLUID && (p.y as f64 - side).abs() < dx)
+                            .map(|(p, _)| p.x as f64)
+                            .fold(f64::NAN, f64::max)
+                    };
+                    let (a, b) = (front(5e-3), front(-5e-3));
+                    if a.is_finite() && b.is_finite() {
+                        asym = asym.max((a - b).abs());
+                    }
+                }
+            })?;
+            let fill = summary.fill.clone().expect("fill summary");
+            let fill_err = fill.fill_time_s.map(|t| t / case.expected_fill - 1.0);
+            let label = format!("{} at dx = {} mm", case.name, dx * 1e3);
+            checks.push((
+                format!(
+                    "{label}: fill time within 5 % of V/Q = {} s ({})",
+                    case.expected_fill,
+                    fill.fill_time_s.map_or("short shot".into(), |t| format!(
+                        "{t:.4} s, {:+.2} %",
+                        100.0 * fill_err.unwrap()
+                    ))
+                ),
+                fill_err.is_some_and(|e| e.abs() <= 0.05),
+            ));
+            checks.push((
+                format!(
+                    "{label}: cavity mass equals the released mass (worst {worst_mass:.2e} kg)"
+                ),
+                worst_mass <= 1e-9 * rho0 * 1.64e-6,
+            ));
+            checks.push((
+                format!("{label}: released mass within one layer ({layer:.2e} kg) of rho0 Q t (worst {worst_release:.2e} kg)"),
+                worst_release <= layer,
+            ));
+            checks.push((format!("{label}: no fluid particle outside the cavity by more than dx/2 ({leaked} at worst)"), leaked == 0));
+            if case.symmetric {
+                checks.push((
+                    format!(
+                        "{label}: front positions at y = +-5 mm within 2 dx ({:.3} mm at worst)",
+                        asym * 1e3
+                    ),
+                    asym <= 2.0 * dx,
+                ));
+            } else {
+                checks.push((
+                    format!(
+                        "{label}: the whole cavity fills (fill fraction {:.4})",
+                        fill.fill_fraction
+                    ),
+                    !fill.short_shot,
+                ));
+            }
+            let _ = writeln!(
+                md,
+                "## {label}\n\n- fill time {} (V/Q = {} s), fill fraction {:.4}, short shot {}\n- {} fluid particles at the end, {} steps, wall time {:.0} s, {:.0} ns per particle per step\n- largest unfilled region: {:?} ({:.3} % of the cavity)\n- pictures: `{}/fill_time.svg`, `{}/fill_history.svg`; ParaView: `{}/particles.pvd`, `fill.pvd`\n\n![fill time]({}/fill_time.svg)\n",
+                fill.fill_time_s.map_or("none (short shot)".into(), |t| format!("{t:.4} s ({:+.2} %)", 100.0 * fill_err.unwrap())),
+                case.expected_fill,
+                fill.fill_fraction,
+                fill.short_shot,
+                summary.particles.fluid,
+                summary.steps,
+                summary.wall_time_s,
+                summary.ns_per_particle_step,
+                fill.largest_unfilled_centre,
+                100.0 * fill.largest_unfilled_fraction,
+                out.display(),
+                out.display(),
+                out.display(),
+                out.file_name().unwrap().to_string_lossy(),
+            );
+            println!("metric filling case={} dx={dx:e} fill_time={:?} fill_fraction={:.5} leaked={leaked} wall_s={:.1}", case.name, fill.fill_time_s, fill.fill_fraction, summary.wall_time_s);
+            results.push(serde_json::json!({
+                "case": case.name, "dx": dx, "fill_time_s": fill.fill_time_s, "expected_fill_time_s": case.expected_fill,
+                "fill_fraction": fill.fill_fraction, "short_shot": fill.short_shot, "leaked": leaked,
+                "worst_mass_kg": worst_mass, "worst_release_kg": worst_release, "front_asymmetry_m": asym,
+                "wall_time_s": summary.wall_time_s, "steps": summary.steps, "ns_per_particle_step": summary.ns_per_particle_step,
+            }));
+        }
+    }
+    let _ = writeln!(md, "## Bound checks\n");
+    for (w, ok) in &checks {
+        let _ = writeln!(md, "- **{}** {w}", if *ok { "pass" } else { "FAIL" });
+    }
+    report::write(&PathBuf::from(OUT).join("report.md"), &md)?;
+    println!("{md}");
+    Ok(Outcome {
+        suite: "filling",
+        checks,
+        results: serde_json::json!(results),
+    })
+}
