@@ -7,13 +7,12 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// The default case, embedded so that `sprue run` works anywhere: filling the thin plate mold
-/// (CASES.md case 5) at dx = 0.5 mm.
-pub const DEFAULT_SCENE: &str = include_str!("../../molds/thin_plate.json");
-/// The default case's mold (millimetres).
-pub const DEFAULT_MOLD: &[u8] = include_bytes!("../../molds/thin_plate.stl");
+/// The default case, embedded so that `sprue run` works anywhere: Newtonian start-up pipe flow
+/// (CASES.md case 1) at R/dx = 8. (The thin plate filling takes its place once filling runs to
+/// full: issue 4.)
+pub const DEFAULT_SCENE: &str = include_str!("../../molds/poiseuille.json");
 /// Name of the default case (its output folder under `out/`).
-const DEFAULT_NAME: &str = "thin_plate";
+const DEFAULT_NAME: &str = "poiseuille";
 
 #[derive(Parser)]
 #[command(
@@ -28,7 +27,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scene (without one, the embedded default: filling the thin plate mold, dx = 0.5 mm).
+    /// Run a scene (without one, the embedded default: Newtonian start-up pipe flow, R/dx = 8).
     Run {
         #[command(flatten)]
         scene: SceneArgs,
@@ -83,8 +82,8 @@ struct SceneArgs {
 }
 
 impl SceneArgs {
-    /// Loads the scene; without one, writes the embedded default scene and its mold into
-    /// `default_dir` (so the run is reproducible from the files there) and loads that.
+    /// Loads the scene; without one, writes the embedded default scene into `default_dir` (so
+    /// the run can be repeated from the file there) and loads that.
     fn load(&self, default_dir: &std::path::Path) -> anyhow::Result<Scene> {
         Ok(match &self.scene {
             Some(path) => Scene::load(path, &self.set)?,
@@ -94,9 +93,6 @@ impl SceneArgs {
                 let scene = default_dir.join(format!("{DEFAULT_NAME}.json"));
                 std::fs::write(&scene, DEFAULT_SCENE)
                     .with_context(|| format!("cannot write {}", scene.display()))?;
-                let mold = default_dir.join(format!("{DEFAULT_NAME}.stl"));
-                std::fs::write(&mold, DEFAULT_MOLD)
-                    .with_context(|| format!("cannot write {}", mold.display()))?;
                 Scene::load(&scene, &self.set)?
             }
         })

@@ -104,8 +104,6 @@ struct InflowState {
     depth: Real,
     /// Buffer particles released into the cavity so far.
     released: u64,
-    /// Times a melt particle was put back on the gate face.
-    held_back: u64,
 }
 
 /// Periodic wrapping of the scene, resolved to a concrete type at each pass call.
@@ -178,7 +176,6 @@ impl Simulation {
                     centre: vec3(report.centre),
                     depth: (layers as f64 * dx) as Real,
                     released: 0,
-                    held_back: 0,
                 });
             }
         }
@@ -413,17 +410,7 @@ impl Simulation {
         let n = self.fluid.len();
         for i in 0..n {
             let s_face = (self.fluid.pos[i] - inf.centre).dot(&inf.normal);
-            if self.fluid.kind[i] == kind::FLUID {
-                // The gate is one-way, as an injection unit is: melt that moves behind the
-                // face is put back on it, without its velocity into the gate.
-                if s_face < 0.0 && inf.speed(&self.fluid.pos[i], Real::MAX) > 0.0 {
-                    self.fluid.pos[i] -= inf.normal * s_face;
-                    let vn = self.fluid.vel[i].dot(&inf.normal);
-                    if vn < 0.0 {
-                        self.fluid.vel[i] -= inf.normal * vn;
-                    }
-                    inf.held_back += 1;
-                }
+            if self.fluid.kind[i] != kind::INFLOW {
                 continue;
             }
             if s_face < 0.0 {
@@ -745,11 +732,6 @@ impl Simulation {
     /// Inflow buffer particles released into the cavity so far.
     pub fn released(&self) -> u64 {
         self.inflow.as_ref().map_or(0, |i| i.released)
-    }
-
-    /// Times a melt particle that moved behind the gate face was put back on it.
-    pub fn held_back(&self) -> u64 {
-        self.inflow.as_ref().map_or(0, |i| i.held_back)
     }
 
     /// The gate's centre and inward unit normal, for a filling scene.
