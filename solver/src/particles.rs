@@ -17,6 +17,15 @@ pub mod kind {
     /// An inflow buffer particle behind the gate: moves with the prescribed gate velocity and
     /// becomes fluid when it crosses the gate face.
     pub const INFLOW: u8 = 3;
+    /// Melt that flowed back behind the gate face: it rejoins the buffer's prescribed motion and
+    /// becomes melt again when it crosses the face, without seeding a new buffer particle.
+    pub const RETURNED: u8 = 4;
+
+    /// Whether a kind moves with the gate's prescribed motion.
+    #[inline(always)]
+    pub fn is_buffer(k: u8) -> bool {
+        k == INFLOW || k == RETURNED
+    }
 }
 
 /// The moving fluid particles.

@@ -394,7 +394,7 @@ impl Simulation {
             .enumerate()
             .with_min_len(4096)
             .for_each(|(i, (acc, drho))| {
-                if f.kind[i] == kind::INFLOW {
+                if kind::is_buffer(f.kind[i]) {
                     *acc = inf.normal * inf.accel(&f.pos[i], t);
                     *drho = 0.0;
                 }
@@ -410,10 +410,23 @@ impl Simulation {
         let n = self.fluid.len();
         for i in 0..n {
             let s_face = (self.fluid.pos[i] - inf.centre).dot(&inf.normal);
-            if self.fluid.kind[i] != kind::INFLOW {
+            let k = self.fluid.kind[i];
+            if k == kind::FLUID {
+                // Melt behind the face, inside the gate: back into the buffer's motion.
+                let u = inf.speed(&self.fluid.pos[i], self.time);
+                if s_face < 0.0 && inf.speed(&self.fluid.pos[i], Real::MAX) > 0.0 {
+                    self.fluid.kind[i] = kind::RETURNED;
+                    self.fluid.vel[i] = inf.normal * u;
+                    inf.released -= 1;
+                }
                 continue;
             }
             if s_face < 0.0 {
+                continue;
+            }
+            if k == kind::RETURNED {
+                self.fluid.kind[i] = kind::FLUID;
+                inf.released += 1;
                 continue;
             }
             self.fluid.kind[i] = kind::FLUID;

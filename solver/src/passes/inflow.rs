@@ -29,7 +29,7 @@ pub fn extrapolate_pressure<W: Wrap>(
         .enumerate()
         .with_min_len(4 * MIN_CHUNK)
         .for_each(|(a, (pa, rho_a))| {
-            if kinds[a] != kind::INFLOW {
+            if !kind::is_buffer(kinds[a]) {
                 *pa = p[a];
                 return;
             }
