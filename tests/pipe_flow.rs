@@ -4,7 +4,29 @@
 
 use sprue::material::ViscosityModel;
 use sprue::reference::{interpolate, transient_pipe_flow, StartupPipeFlow, SteadyPipeFlow};
-use sprue_tests::{pipe_errors, scene};
+use sprue_tests::{pipe_errors, scene, FrameError};
+
+/// Prints every frame's error and checks there are five, each within the bounds.
+fn report_and_check(errs: &[FrameError], scale: &str, linf: f64, l2: f64) {
+    for e in errs {
+        println!(
+            "t = {:.3} s: L_inf {:.3} %, L2 {:.3} % of {scale}",
+            e.t,
+            100.0 * e.linf,
+            100.0 * e.l2
+        );
+    }
+    assert_eq!(errs.len(), 5);
+    for e in errs {
+        assert!(
+            e.linf < linf && e.l2 < l2,
+            "t = {}: L_inf {}, L2 {}",
+            e.t,
+            e.linf,
+            e.l2
+        );
+    }
+}
 
 #[test]
 fn newtonian_startup_pipe_flow_at_r_over_dx_8() {
@@ -12,26 +34,9 @@ fn newtonian_startup_pipe_flow_at_r_over_dx_8() {
     let errs = pipe_errors(scene("poiseuille.json", &[]), exact.u_max(), |r, t| {
         exact.velocity(r, t)
     });
-    for e in &errs {
-        println!(
-            "t = {:.3} s: L_inf {:.3} %, L2 {:.3} % of u_max",
-            e.t,
-            100.0 * e.linf,
-            100.0 * e.l2
-        );
-    }
-    assert_eq!(errs.len(), 5);
     // Measured: L_inf 2.00, 2.58, 3.24, 3.98, 4.17 %; L2 up to 3.77 % (the lattice's circle holds
     // 3.4 % more area than pi R^2 at this resolution).
-    for e in &errs {
-        assert!(
-            e.linf < 0.045 && e.l2 < 0.04,
-            "t = {}: L_inf {}, L2 {}",
-            e.t,
-            e.linf,
-            e.l2
-        );
-    }
+    report_and_check(&errs, "u_max", 0.045, 0.04);
 }
 
 #[test]
@@ -60,23 +65,6 @@ fn cross_startup_pipe_flow_at_r_over_dx_8() {
             }
         },
     );
-    for e in &errs {
-        println!(
-            "t = {:.1} s: L_inf {:.3} %, L2 {:.3} % of the steady centre velocity",
-            e.t,
-            100.0 * e.linf,
-            100.0 * e.l2
-        );
-    }
-    assert_eq!(errs.len(), 5);
     // Measured: L_inf 2.43, 3.43, 3.93, 4.42, 4.50 %; L2 up to 2.87 %.
-    for e in &errs {
-        assert!(
-            e.linf < 0.05 && e.l2 < 0.035,
-            "t = {}: L_inf {}, L2 {}",
-            e.t,
-            e.linf,
-            e.l2
-        );
-    }
+    report_and_check(&errs, "the steady centre velocity", 0.05, 0.035);
 }

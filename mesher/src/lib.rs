@@ -29,6 +29,14 @@ pub use lattice::Lattice;
 pub use layers::{BoundaryNode, NodeKind, ParticleLayers};
 pub use mesh_cavity::MeshCavity;
 
+/// Fewest particles across a mold's thinnest bounding-box side that `sprue mesh` and mesh
+/// scenes accept unless forced: below it walls meet walls and the cavity vanishes.
+pub const MIN_PARTICLES_ACROSS: f64 = 3.0;
+
+/// Most particles that `sprue mesh` and mesh scenes accept unless forced: past it, a forgotten
+/// scale (a file in millimetres read as metres) is the likely cause.
+pub const MAX_PARTICLES: f64 = 50.0e6;
+
 /// Number of boundary layers (wall plus dummies) that complete the kernel support:
 /// `ceil(support / dx)` with the support `3 h` of the quintic spline.
 pub fn boundary_layers(h_over_dx: f64) -> usize {

@@ -10,10 +10,7 @@ use sprue_mesher::{
 use std::path::Path;
 use std::time::Instant;
 
-/// Largest particle count accepted without `--force`.
-pub const MAX_PARTICLES: f64 = 50.0e6;
-/// Fewest particles across the mesh's thinnest bounding-box side accepted without `--force`.
-pub const MIN_ACROSS: f64 = 3.0;
+use sprue_mesher::{MAX_PARTICLES, MIN_PARTICLES_ACROSS as MIN_ACROSS};
 
 /// Options of `sprue mesh`.
 pub struct MeshOptions<'a> {

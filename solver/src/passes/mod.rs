@@ -116,6 +116,20 @@ pub(crate) mod testing {
                 no_boundary,
             }
         }
+
+        /// A step context over this cloud (no walls, no body force, options off).
+        pub fn context(&self, h: Real) -> super::StepContext<'_, crate::neighbors::NoWrap> {
+            super::StepContext {
+                kernel: crate::kernel::QuinticSpline::new(h),
+                grid: &self.grid,
+                fluid_start: &self.cells.start,
+                boundary_start: &self.no_boundary,
+                wrap: crate::neighbors::NoWrap,
+                body_force: Vec3::zeros(),
+                density_diffusion: 0.0,
+                repulsion: (0.0, 0.0),
+            }
+        }
     }
 
     /// A deterministic pseudo-random number in [0, 1).

@@ -53,6 +53,14 @@ pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool, const DIFFUSIO
             let (rho_a, p_a) = (fluid.rho[a], fluid.p[a]);
             let mu_a = fluid.mu[a];
             let pa_rho2 = p_a / (rho_a * rho_a);
+            // Pressure factor of a pair, the same for fluid and wall neighbours.
+            let pressure_term = |p_b: Real, rho_b: Real| {
+                if CONSISTENT {
+                    (p_b - p_a) / (rho_a * rho_b)
+                } else {
+                    pa_rho2 + p_b / (rho_b * rho_b)
+                }
+            };
             let st = ctx.grid.stencil(ctx.grid.coords(&xa));
             let mut dv = Vec3::zeros();
             let mut dr: Real = 0.0;
@@ -73,11 +81,7 @@ pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool, const DIFFUSIO
                         let psi = 2.0 * (m_b / rho_b) * (rho_a - rho_b) * r2 * f / (r2 + eta2);
                         dr += ctx.density_diffusion * psi;
                     }
-                    let pterm = if CONSISTENT {
-                        (p_b - p_a) / (rho_a * rho_b)
-                    } else {
-                        pa_rho2 + p_b / (rho_b * rho_b)
-                    };
+                    let pterm = pressure_term(p_b, rho_b);
                     dv -= g * (m_b * pterm);
                     if STRESS {
                         let t = fluid.tau[a] / (rho_a * rho_a) + fluid.tau[b] / (rho_b * rho_b);
@@ -102,11 +106,7 @@ pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool, const DIFFUSIO
                     let (rho_b, p_b) = (wall.rho[w], wall.p[w]);
                     let m_b = rho_b * wall.volume;
                     dr += m_b * va.dot(&g);
-                    let pterm = if CONSISTENT {
-                        (p_b - p_a) / (rho_a * rho_b)
-                    } else {
-                        pa_rho2 + p_b / (rho_b * rho_b)
-                    };
+                    let pterm = pressure_term(p_b, rho_b);
                     dv -= g * (m_b * pterm);
                     if d_lj > 0.0 && r2 < r0 * r0 && wall.kind[w] == kind::WALL {
                         let q2 = r0 * r0 / r2;
@@ -130,7 +130,6 @@ pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool, const DIFFUSIO
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kernel::QuinticSpline;
     use crate::math::Mat3;
     use crate::neighbors::NoWrap;
     use crate::passes::testing::{rnd, Cloud};
@@ -157,16 +156,7 @@ mod tests {
                 m + m.transpose()
             })
             .collect();
-        let ctx = StepContext {
-            kernel: QuinticSpline::new(h),
-            grid: &cloud.grid,
-            fluid_start: &cloud.cells.start,
-            boundary_start: &cloud.no_boundary,
-            wrap: NoWrap,
-            body_force: Vec3::zeros(),
-            density_diffusion: 0.0,
-            repulsion: (0.0, 0.0),
-        };
+        let ctx = cloud.context(h);
         let fluid = FluidView {
             pos: &cloud.pos,
             vel: &vel,

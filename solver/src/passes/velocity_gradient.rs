@@ -119,9 +119,7 @@ mod tests {
 #[cfg(test)]
 mod lattice_tests {
     use super::*;
-    use crate::kernel::QuinticSpline;
     use crate::math::Vec3;
-    use crate::neighbors::NoWrap;
     use crate::passes::testing::Cloud;
 
     /// On a full lattice (h = dx), the SPH shear rate of v = (gamma y, 0, 0) at particles a full
@@ -147,16 +145,7 @@ mod lattice_tests {
             .collect();
         let rho = vec![1000.0; np];
         let mass = vec![1000.0 * dx * dx * dx; np];
-        let ctx = StepContext {
-            kernel: QuinticSpline::new(dx),
-            grid: &cloud.grid,
-            fluid_start: &cloud.cells.start,
-            boundary_start: &cloud.no_boundary,
-            wrap: NoWrap,
-            body_force: Vec3::zeros(),
-            density_diffusion: 0.0,
-            repulsion: (0.0, 0.0),
-        };
+        let ctx = cloud.context(dx);
         let fluid = FluidView {
             pos: &cloud.pos,
             vel: &vel,

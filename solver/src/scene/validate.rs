@@ -12,9 +12,9 @@ use std::path::PathBuf;
 /// Delta of Morris et al. (1997): the density variation the sound speed must keep below.
 const DELTA: f64 = 0.01;
 /// Fewest particles across a mesh's thinnest bounding-box side, unless forced.
-const MIN_ACROSS: Real = 3.0;
+const MIN_ACROSS: Real = sprue_mesher::MIN_PARTICLES_ACROSS as Real;
 /// Most fluid particles, unless forced.
-const MAX_PARTICLES: Real = 50.0e6;
+const MAX_PARTICLES: Real = sprue_mesher::MAX_PARTICLES as Real;
 
 struct Check<'a> {
     file: &'a str,
