@@ -404,7 +404,7 @@ impl Simulation {
     /// Releases the buffer particles that crossed the gate face into the cavity and seeds a new
     /// buffer particle one buffer depth behind each, with the gate velocity and rho0.
     fn release_inflow(&mut self) {
-        let Some(inf) = self.inflow.as_mut() else {
+        let Some(mut inf) = self.inflow.take() else {
             return;
         };
         let n = self.fluid.len();
@@ -424,6 +424,10 @@ impl Simulation {
             if s_face < 0.0 {
                 continue;
             }
+            // Melt entering the cavity takes the density of its neighbourhood (at least rho0,
+            // as the cavity ahead may still be empty): the buffer's density is pinned at rho0,
+            // so a compression at the gate would otherwise enter the cavity without pressure.
+            self.fluid.rho[i] = self.summation_density(i).max(self.scene.rho0);
             if k == kind::RETURNED {
                 self.fluid.kind[i] = kind::FLUID;
                 inf.released += 1;
@@ -443,6 +447,33 @@ impl Simulation {
             self.next_id += 1;
             self.ws.grow_by_one(a, self.features.stress);
         }
+        self.inflow = Some(inf);
+    }
+
+    /// Summation density `sum_b m_b W_ab` of fluid particle `a` over the fluid (itself and the
+    /// buffer included) and the boundary (at rho0): unlike the continuity density, it sees how
+    /// closely the particles are packed. Valid between the sort and the next seeding.
+    fn summation_density(&self, a: usize) -> Real {
+        let k = self.kernel;
+        let s2 = k.support() * k.support();
+        let x = self.fluid.pos[a];
+        let st = self.grid.stencil(self.grid.coords(&x));
+        let f = &self.fluid;
+        let b = &self.boundary;
+        let m_wall = self.scene.rho0 * b.volume;
+        let mut sum = f.mass[a] * k.w(0.0);
+        let (fs, bs) = (&self.fluid_cells.start, &self.boundary_cells.start);
+        let mut fluid = |j: usize, _, r2: Real| sum += f.mass[j] * k.w(r2.sqrt());
+        match self.wrap {
+            WrapKind::None => for_each_neighbour(NoWrap, &x, &st, fs, &f.pos, s2, &mut fluid),
+            WrapKind::Periodic(w) => for_each_neighbour(w, &x, &st, fs, &f.pos, s2, &mut fluid),
+        }
+        let mut wall = |_, _, r2: Real| sum += m_wall * k.w(r2.sqrt());
+        match self.wrap {
+            WrapKind::None => for_each_neighbour(NoWrap, &x, &st, bs, &b.pos, s2, &mut wall),
+            WrapKind::Periodic(w) => for_each_neighbour(w, &x, &st, bs, &b.pos, s2, &mut wall),
+        }
+        sum
     }
 
     /// Sorts the fluid by the cell of `pos_new` and reorders every per-particle array with it.
