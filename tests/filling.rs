@@ -1,6 +1,7 @@
 //! Filling the thin plate mold (CASES.md case 5) at the CI resolution, dx = 0.5 mm, for the first
-//! 20 ms: the inflow injects rho0 Q t to within one buffer layer, no melt leaves the cavity, and
-//! the fill-time map increases away from the gate along the plate's axis.
+//! 20 ms: the inflow injects rho0 Q t to within one buffer layer, no melt leaves the cavity, the
+//! melt's density matches how closely it packs, and the fill-time map increases away from the
+//! gate along the plate's axis.
 
 // Casts from `Real` are no-ops in the f64 build, needed with sprue's f32 feature.
 #![allow(clippy::unnecessary_cast)]
@@ -26,6 +27,7 @@ fn thin_plate_inflow_mass_balance_no_leak_and_monotone_fill_times() {
     let (dx, rho0) = (sc.dx as f64, sc.rho0 as f64);
     let inflow = sc.inflow.unwrap();
     let mut last = (0.0, 0.0, 0, 0usize);
+    let mut packing = 0.0;
     let opts = RunOptions {
         out_dir: Some(out.clone()),
         progress: Progress::Quiet,
@@ -48,6 +50,14 @@ fn thin_plate_inflow_mass_balance_no_leak_and_monotone_fill_times() {
                     && !inside_thin_plate([p.x as f64, p.y as f64, p.z as f64], 0.5 * dx * 1e3)
             })
             .count();
+        // How closely the melt packs against what its density says: mean summation density
+        // over continuity density.
+        let melt: Vec<usize> = (0..f.len()).filter(|&i| f.kind[i] == kind::FLUID).collect();
+        packing = melt
+            .iter()
+            .map(|&i| (sim.summation_density(i) / f.rho[i]) as f64)
+            .sum::<f64>()
+            / melt.len().max(1) as f64;
         last = (sim.time() as f64, cavity_mass, sim.released(), leaked);
     })
     .unwrap_or_else(|e| panic!("{e}"));
@@ -69,6 +79,14 @@ fn thin_plate_inflow_mass_balance_no_leak_and_monotone_fill_times() {
         "cavity mass is the released mass"
     );
     assert_eq!(leaked, 0, "fluid outside the cavity by more than dx/2");
+    // Measured 0.98-1.00 at 20-40 ms; it was 1.069 at 20 ms (1.095 at 40 ms) when the melt
+    // entered the cavity at rho0 regardless of the gate's compression, and the plate then
+    // filled 1.2-2.2x denser than the lattice.
+    println!("melt packing: summation / continuity density = {packing:.4}");
+    assert!(
+        (packing - 1.0).abs() < 0.04,
+        "the melt packs {packing:.3}x denser than its density says"
+    );
 
     // Fill times along the axis (y = +-dx/2, mid-thickness): non-decreasing away from the gate.
     let vtk = vtkio::Vtk::import(out.join("fill_time.vtu")).expect("fill_time.vtu");

@@ -104,3 +104,48 @@ fn gate_off_the_surface_is_refused() {
     let err = open_gate(&cavity, &mut nodes, &gate).unwrap_err();
     assert!(err.to_string().contains("from the mold surface"), "{err}");
 }
+
+/// A gate flush with a larger face (the plate with holes, gated on part of its x = 0 face): a
+/// gate over the filleted lower half of the edge is refused (it once was not: the buffer then
+/// sat on 120 wall and dummy nodes, melt released into the fillet met the wall layer at 0.48 dx
+/// and was thrown back at 500 m/s), and behind the accepted film gate no wall or dummy node
+/// sits on a buffer node.
+#[test]
+fn flush_gate_on_a_cad_part_needs_a_flat_face_and_leaves_the_buffer_clear() {
+    use sprue_mesher::place_inflow_buffer;
+    let dx = 2.5e-3;
+    let surface = load_mesh(&mold("plate_holes.stl"), 1e-3).unwrap_or_else(|e| panic!("{e}"));
+    let cavity = MeshCavity::new("plate_holes.stl", &surface).unwrap();
+    let (lo, hi) = cavity.bounds();
+    let layers = boundary_layers(1.0);
+    let lattice = Lattice::covering(lo, hi, dx, layers as f64 * dx, [false; 3]).unwrap();
+    let mut nodes = classify(&cavity, &lattice, layers).unwrap();
+    // The full height of the edge is refused: its lower half is a fillet.
+    let filleted = Gate::Rectangle {
+        min: [0.0, 0.127, 0.0],
+        max: [0.0, 0.1778, 0.0127],
+    };
+    let err = open_gate(&cavity, &mut nodes.clone(), &filleted).unwrap_err();
+    println!("{err}");
+    assert!(err.to_string().contains("not flat"), "{err}");
+    // The film gate of molds/plate_holes.json: the flat upper half of the x = 0 face.
+    let gate = Gate::Rectangle {
+        min: [0.0, 0.0254, 0.00635],
+        max: [0.0, 0.2794, 0.0127],
+    };
+    let rep = open_gate(&cavity, &mut nodes, &gate).unwrap();
+    let buffer = place_inflow_buffer(&lattice, &mut nodes, &gate, &rep, layers);
+    println!(
+        "{} buffer nodes, {} face nodes displaced, {} channel nodes added",
+        buffer.nodes.len(),
+        buffer.removed_boundary,
+        buffer.added_boundary
+    );
+    let close = |a: [f64; 3], b: [f64; 3]| (0..3).all(|k| (a[k] - b[k]).abs() < 1e-3 * dx);
+    for q in &buffer.nodes {
+        assert!(
+            !nodes.boundary.iter().any(|b| close(b.position, *q)),
+            "boundary node left on buffer node {q:?}"
+        );
+    }
+}

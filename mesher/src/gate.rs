@@ -57,6 +57,22 @@ pub enum GateError {
         /// Half the spacing, m.
         half_dx: f64,
     },
+    /// Part of the gate is off the mold surface (a fillet, chamfer or step under it).
+    #[error(
+        "the gate is not flat on the mold surface: its point ({:.4e}, {:.4e}, {:.4e}) m is \
+         {distance:.3e} m from the surface (more than dx / 2 = {half_dx:.3e} m), so the mold \
+         surface curves away under the gate (a fillet, chamfer or step); shrink the gate to the \
+         flat part of the face",
+        point[0], point[1], point[2]
+    )]
+    NotFlat {
+        /// A gate point off the surface, m.
+        point: [f64; 3],
+        /// Its distance to the surface, m.
+        distance: f64,
+        /// Half the spacing, m.
+        half_dx: f64,
+    },
 }
 
 impl Gate {
@@ -132,6 +148,59 @@ impl Gate {
         }
     }
 
+    /// Points covering the gate at about `spacing` (at most 256 along a side), just inside its
+    /// outline: where the mold surface must lie under it.
+    fn samples(&self, centre: [f64; 3], n: [f64; 3], spacing: f64) -> Vec<[f64; 3]> {
+        // An in-plane orthonormal basis.
+        let helper = if n[0].abs() < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let cross = |a: [f64; 3], b: [f64; 3]| {
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
+        };
+        let unit = |a: [f64; 3]| {
+            let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            a.map(|c| c / l)
+        };
+        let u = unit(cross(n, helper));
+        let v = cross(n, u);
+        let at = |s: f64, t: f64| -> [f64; 3] {
+            std::array::from_fn(|a| centre[a] + s * u[a] + t * v[a])
+        };
+        // Half-extents along u and v.
+        let (hu, hv) = match self {
+            Gate::Rectangle { min, max } => {
+                let half: [f64; 3] = std::array::from_fn(|a| 0.5 * (max[a] - min[a]));
+                let proj = |e: [f64; 3]| (0..3).map(|a| (half[a] * e[a]).abs()).sum::<f64>();
+                (proj(u), proj(v))
+            }
+            Gate::Disc { radius, .. } => (*radius, *radius),
+        };
+        let inset = 1.0 - 1e-6;
+        let count = |h: f64| ((2.0 * h / spacing).ceil() as usize).clamp(1, 256);
+        let (nu, nv) = (count(hu), count(hv));
+        let mut out = Vec::with_capacity((nu + 1) * (nv + 1));
+        for i in 0..=nu {
+            for j in 0..=nv {
+                let s = hu * inset * (2.0 * i as f64 / nu as f64 - 1.0);
+                let t = hv * inset * (2.0 * j as f64 / nv as f64 - 1.0);
+                if let Gate::Disc { radius, .. } = self {
+                    if s * s + t * t > radius * radius * inset {
+                        continue;
+                    }
+                }
+                out.push(at(s, t));
+            }
+        }
+        out
+    }
+
     /// Whether a surface point lies on the gate (within `tol` of its plane).
     fn contains(&self, q: [f64; 3], centre: [f64; 3], n: [f64; 3], tol: f64) -> bool {
         let d: [f64; 3] = std::array::from_fn(|a| q[a] - centre[a]);
@@ -168,6 +237,18 @@ pub fn open_gate(
             half_dx: 0.5 * dx,
         });
     }
+    if let Some((point, distance)) = gate
+        .samples(centre, n, 0.5 * dx)
+        .into_iter()
+        .map(|q| (q, cavity.surface_point(q).distance.abs()))
+        .find(|&(_, d)| d > 0.5 * dx)
+    {
+        return Err(GateError::NotFlat {
+            point,
+            distance,
+            half_dx: 0.5 * dx,
+        });
+    }
     // The cavity lies on the side of the plane where a point just off the centre is inside.
     let probe: [f64; 3] = std::array::from_fn(|a| centre[a] + 0.5 * dx * n[a]);
     let mut inside = [false];
@@ -196,6 +277,9 @@ pub struct InflowBuffer {
     /// Wall and dummy nodes added around the buffer: the gate channel's walls extended behind the
     /// face by the buffer depth.
     pub added_boundary: usize,
+    /// Wall and dummy nodes of the mold removed because a buffer node took their place: behind
+    /// a gate flush with a larger face, the face's own boundary layers reach into the buffer.
+    pub removed_boundary: usize,
 }
 
 /// Places the inflow buffer behind an opened gate (METHOD.md section 7) and extends the walls
@@ -254,6 +338,15 @@ pub fn place_inflow_buffer(
             }
         }
     }
+    // The buffer is the boundary of the melt there: no wall or dummy node may sit on a buffer
+    // node (it would count twice in every sum near the gate).
+    let buffer: std::collections::HashSet<[i64; 3]> =
+        out.nodes.iter().map(|&q| key(lattice, q)).collect();
+    let before = nodes.boundary.len();
+    nodes
+        .boundary
+        .retain(|b| !buffer.contains(&key(lattice, b.position)));
+    out.removed_boundary = before - nodes.boundary.len();
     out
 }
 

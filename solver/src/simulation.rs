@@ -382,20 +382,28 @@ impl Simulation {
         Ok(())
     }
 
-    /// Sets the rates of the inflow buffer particles to the gate's prescribed motion at `t`.
-    /// They keep the reference density (METHOD.md section 7: "or they carry rho0"): under the
-    /// continuity equation the buffer would compress against its own channel walls.
+    /// Sets the rates of the inflow buffer particles to the gate's prescribed motion at `t`, and
+    /// their density to the one extrapolated with their pressure from the melt in front. Under
+    /// the continuity equation the buffer would compress against its own channel walls; pinned
+    /// at rho0 it carried the gate's compression into the cavity without pressure (the thin
+    /// plate then packed 1.2-2.2x denser than its density said).
     fn prescribe_inflow(&mut self, t: Real) {
         let Some(inf) = &self.inflow else { return };
-        let (f, ws) = (&self.fluid, &mut self.ws);
+        let (f, ws) = (&mut self.fluid, &mut self.ws);
         ws.acc_new
             .par_iter_mut()
             .zip(ws.drho_new.par_iter_mut())
+            .zip(ws.drho.par_iter_mut())
+            .zip(f.rho.par_iter_mut())
             .enumerate()
             .with_min_len(4096)
-            .for_each(|(i, (acc, drho))| {
+            .for_each(|(i, (((acc, drho_new), drho), rho))| {
                 if kind::is_buffer(f.kind[i]) {
                     *acc = inf.normal * inf.accel(&f.pos[i], t);
+                    // The density extrapolated with the pressure (from the melt in front): a
+                    // buffer particle becomes melt with the density of the melt it joins.
+                    *rho = ws.rho_pred[i];
+                    *drho_new = 0.0;
                     *drho = 0.0;
                 }
             });
@@ -417,6 +425,8 @@ impl Simulation {
                 if s_face < 0.0 && inf.speed(&self.fluid.pos[i], Real::MAX) > 0.0 {
                     self.fluid.kind[i] = kind::RETURNED;
                     self.fluid.vel[i] = inf.normal * u;
+                    // Its last acceleration was the melt's: the next kick must not apply it.
+                    self.ws.acc[i] = inf.normal * inf.accel(&self.fluid.pos[i], self.time);
                     inf.released -= 1;
                 }
                 continue;
@@ -424,10 +434,6 @@ impl Simulation {
             if s_face < 0.0 {
                 continue;
             }
-            // Melt entering the cavity takes the density of its neighbourhood (at least rho0,
-            // as the cavity ahead may still be empty): the buffer's density is pinned at rho0,
-            // so a compression at the gate would otherwise enter the cavity without pressure.
-            self.fluid.rho[i] = self.summation_density(i).max(self.scene.rho0);
             if k == kind::RETURNED {
                 self.fluid.kind[i] = kind::FLUID;
                 inf.released += 1;
@@ -451,9 +457,10 @@ impl Simulation {
     }
 
     /// Summation density `sum_b m_b W_ab` of fluid particle `a` over the fluid (itself and the
-    /// buffer included) and the boundary (at rho0): unlike the continuity density, it sees how
-    /// closely the particles are packed. Valid between the sort and the next seeding.
-    fn summation_density(&self, a: usize) -> Real {
+    /// buffer included) and the boundary (at rho0): a diagnostic. Unlike the continuity
+    /// density, it sees how closely the particles are packed (low at a free surface). Buffer
+    /// particles seeded in the last step are not counted.
+    pub fn summation_density(&self, a: usize) -> Real {
         let k = self.kernel;
         let s2 = k.support() * k.support();
         let x = self.fluid.pos[a];

@@ -2,7 +2,17 @@
 
 fn main() {
     if let Err(e) = sprue::cli::main() {
-        eprintln!("error: {e:#}");
+        // The error and its causes, each once: our error types already include their cause's
+        // message, which anyhow's alternate format would repeat.
+        let mut msg = e.to_string();
+        for cause in e.chain().skip(1) {
+            let c = cause.to_string();
+            if !msg.contains(&c) {
+                msg.push_str(": ");
+                msg.push_str(&c);
+            }
+        }
+        eprintln!("error: {msg}");
         std::process::exit(1);
     }
 }

@@ -261,9 +261,14 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
         ));
     }
 
-    // Largest speed: given, or the free-fall speed over the fluid's largest extent.
+    // Largest speed: given, or the free-fall speed over the domain's extent along the body
+    // force (the height a particle can fall), with the inflow speed.
     let f = body_force.norm();
-    let l_max = extents.iter().cloned().fold(0.0, Real::max);
+    let l_max = if f > 0.0 {
+        (0..3).map(|a| (body_force[a] / f).abs() * extents[a]).sum()
+    } else {
+        0.0
+    };
     let inflow = match &raw.inflow {
         None => None,
         Some(inf) => {
@@ -316,7 +321,7 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
     let u_src = if raw.u_ref.is_some() {
         "u_ref".to_string()
     } else {
-        format!("the larger of the inflow speed and the free-fall speed sqrt(2 |F| L) over L = {l_max:.3e} m")
+        format!("the larger of the inflow speed and the free-fall speed sqrt(2 |F| L) over the height L = {l_max:.3e} m along the body force")
     };
     if c < 10.0 * u_ref {
         return Err(ck.fail(
