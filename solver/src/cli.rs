@@ -7,12 +7,16 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// The default case, embedded so that `sprue run` works anywhere: Newtonian start-up pipe flow
-/// (CASES.md case 1) at R/dx = 8. (The thin plate filling takes its place once filling runs to
-/// full: issue 4.)
-pub const DEFAULT_SCENE: &str = include_str!("../../molds/poiseuille.json");
+/// The default case, embedded so that `sprue run` works anywhere: the thin plate mold of
+/// CASES.md case 5 filled to full at dx = 0.5 mm.
+pub const DEFAULT_SCENE: &str = include_str!("../../molds/thin_plate.json");
+/// The default case's mold, written next to its scene.
+const DEFAULT_MOLD: (&str, &[u8]) = (
+    "thin_plate.stl",
+    include_bytes!("../../molds/thin_plate.stl"),
+);
 /// Name of the default case (its output folder under `out/`).
-const DEFAULT_NAME: &str = "poiseuille";
+const DEFAULT_NAME: &str = "thin_plate";
 
 #[derive(Parser)]
 #[command(
@@ -27,7 +31,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scene (without one, the embedded default: Newtonian start-up pipe flow, R/dx = 8).
+    /// Run a scene (without one, the embedded default: the thin plate mold filled to full at
+    /// dx = 0.5 mm, a few minutes on 2 cores).
     Run {
         #[command(flatten)]
         scene: SceneArgs,
@@ -93,6 +98,9 @@ impl SceneArgs {
                 let scene = default_dir.join(format!("{DEFAULT_NAME}.json"));
                 std::fs::write(&scene, DEFAULT_SCENE)
                     .with_context(|| format!("cannot write {}", scene.display()))?;
+                let mold = default_dir.join(DEFAULT_MOLD.0);
+                std::fs::write(&mold, DEFAULT_MOLD.1)
+                    .with_context(|| format!("cannot write {}", mold.display()))?;
                 Scene::load(&scene, &self.set)?
             }
         })

@@ -60,7 +60,15 @@ pub fn run(
     if let Some(f) = fill.as_mut() {
         f.update(&sim, full_fraction, true);
     }
-    let mut progress = Reporter::new(opts.progress, t_end);
+    // A run that stops when full reports progress against the expected fill time V/Q.
+    let horizon = match sim.scene().inflow {
+        Some(inf) if until_filled => {
+            let volume = sim.cavity_nodes().len() as Real * sim.scene().dx.powi(3);
+            (volume / (inf.speed * inf.area) + 0.5 * inf.ramp).min(t_end)
+        }
+        _ => t_end,
+    };
+    let mut progress = Reporter::new(opts.progress, horizon);
     let mut step_time = Duration::ZERO;
     let mut failure = None;
     let mut done = false;
@@ -220,7 +228,8 @@ impl Reporter {
         if self.mode == Progress::Quiet {
             return;
         }
-        let frac = (sim.time() / self.t_end) as f64;
+        // Past the horizon (a fill slower than V/Q) the bar waits at 99 %.
+        let frac = ((sim.time() / self.t_end) as f64).min(0.99);
         let rate = sim.steps() as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
         if let Some(bar) = &self.bar {
             if sim.steps() % 16 == 0 {

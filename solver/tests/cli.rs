@@ -189,3 +189,28 @@ fn mesh_writes_layers_and_reports() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("64 open edges"));
     let _ = std::fs::remove_dir_all(out.parent().unwrap());
 }
+
+/// Without a scene, `check` (like `run`) uses the embedded thin plate: it writes the scene and
+/// its mold into out/thin_plate/ of the working directory, so a fresh clone or an installed
+/// binary needs no file.
+#[test]
+fn default_case_is_the_embedded_thin_plate() {
+    let dir = temp_dir("default");
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_sprue"))
+        .arg("check")
+        .current_dir(&dir)
+        .output()
+        .expect("sprue runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = String::from_utf8_lossy(&o.stdout);
+    println!("{s}");
+    assert!(s.contains("thin_plate"), "{s}");
+    for f in ["thin_plate.json", "thin_plate.stl"] {
+        assert!(
+            dir.join("out/thin_plate").join(f).is_file(),
+            "{f} not written"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -57,6 +57,57 @@ const CASES: &[Case] = &[
     },
 ];
 
+/// Where the cavity fills last (candidate air traps): the nodes of `fill_time.vtu` that never
+/// filled or filled in the last 2 % of the nodes, binned into 2.5 mm squares of the x-y plane;
+/// the three squares holding most of them, as (x, y) centre in mm, node count and mean fill
+/// time (s, over those that filled).
+fn last_filled(fill_time_vtu: &Path) -> anyhow::Result<Vec<([f64; 2], usize, f64)>> {
+    use vtkio::model::{Attribute, DataSet, Piece};
+    let vtk = vtkio::Vtk::import(fill_time_vtu)?;
+    let DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
+        anyhow::bail!("{}: not an unstructured grid", fill_time_vtu.display());
+    };
+    let Some(Piece::Inline(piece)) = pieces.first() else {
+        anyhow::bail!("{}: no inline piece", fill_time_vtu.display());
+    };
+    let pts: Vec<f64> = piece.points.cast_into().unwrap_or_default();
+    let Some(Attribute::DataArray(arr)) = piece.data.point.first() else {
+        anyhow::bail!("{}: no fill_time array", fill_time_vtu.display());
+    };
+    let times: Vec<f64> = arr.data.cast_into().unwrap_or_default();
+    let mut filled: Vec<f64> = times.iter().copied().filter(|&t| t >= 0.0).collect();
+    filled.sort_by(f64::total_cmp);
+    let cut = filled
+        .get(filled.len().saturating_sub(1 + times.len() / 50))
+        .copied()
+        .unwrap_or(0.0);
+    let mut bins: std::collections::HashMap<[i64; 2], (usize, f64, usize)> = Default::default();
+    for (p, &t) in pts.chunks(3).zip(&times) {
+        if t < 0.0 || t >= cut {
+            let key = [
+                (p[0] / 2.5e-3).floor() as i64,
+                (p[1] / 2.5e-3).floor() as i64,
+            ];
+            let e = bins.entry(key).or_default();
+            e.0 += 1;
+            if t >= 0.0 {
+                e.1 += t;
+                e.2 += 1;
+            }
+        }
+    }
+    let mut v: Vec<([f64; 2], usize, f64)> = bins
+        .into_iter()
+        .map(|(k, (n, st, nf))| {
+            let centre = [(k[0] as f64 + 0.5) * 2.5, (k[1] as f64 + 0.5) * 2.5];
+            (centre, n, if nf > 0 { st / nf as f64 } else { -1.0 })
+        })
+        .collect();
+    v.sort_by(|a, b| b.1.cmp(&a.1));
+    v.truncate(3);
+    Ok(v)
+}
+
 pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
     let mut md = String::from("# Filling validation (CASES.md cases 5 and 6)\n\n");
     let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
@@ -71,6 +122,7 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
                 (dx * 1e6) as u32
             ));
             let scene = Scene::load(Path::new(case.scene), &[format!("dx={dx:e}")])?;
+            let c = scene.eos.sound_speed();
             let (rho0, m) = (scene.rho0 as f64, scene.rho0 as f64 * dx.powi(3));
             let inflow = scene.inflow.expect("filling scenes have an inflow");
             let layer = inflow.area as f64 / (dx * dx) * m;
@@ -125,6 +177,12 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
                 }
             })?;
             let fill = summary.fill.clone().expect("fill summary");
+            let late = last_filled(&out.join("fill_time.vtu"))?;
+            // The melt's mean density when the run stopped: mass over the filled volume. The
+            // weakly-compressible melt stores this much extra mass before the cavity counts as
+            // full, which delays the fill time by about as much.
+            let mean_density = fill.injected_mass_kg as f64
+                / (rho0 * fill.cavity_volume_m3 as f64 * fill.fill_fraction as f64);
             let fill_err = fill.fill_time_s.map(|t| t / case.expected_fill - 1.0);
             let label = format!("{} at dx = {} mm", case.name, dx * 1e3);
             checks.push((
@@ -168,11 +226,17 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
             }
             let _ = writeln!(
                 md,
-                "## {label}\n\n- fill time {} (V/Q = {} s), fill fraction {:.4}, short shot {}\n- {} fluid particles at the end, {} steps, wall time {:.0} s, {:.0} ns per particle per step\n- largest unfilled region: {:?} ({:.3} % of the cavity)\n- pictures: `{}/fill_time.svg`, `{}/fill_history.svg`; ParaView: `{}/particles.pvd`, `fill.pvd`\n\n![fill time]({}/fill_time.svg)\n",
+                "## {label}\n\n- fill time {} (V/Q = {} s), fill fraction {:.4}, short shot {}\n- mean melt density at the end {:.4} rho0 (mass over the filled volume: the compression the gate pressure holds at c = {} m/s)\n- last to fill (candidate air traps; 2.5 mm squares holding the most nodes that filled in the last 2 % or never): {}\n- {} fluid particles at the end, {} steps, wall time {:.0} s, {:.0} ns per particle per step\n- largest unfilled region: {:?} ({:.3} % of the cavity)\n- pictures: `{}/fill_time.svg`, `{}/fill_history.svg`; ParaView: `{}/particles.pvd`, `fill.pvd`\n\n![fill time]({}/fill_time.svg)\n",
                 fill.fill_time_s.map_or("none (short shot)".into(), |t| format!("{t:.4} s ({:+.2} %)", 100.0 * fill_err.unwrap())),
                 case.expected_fill,
                 fill.fill_fraction,
                 fill.short_shot,
+                mean_density,
+                c,
+                late.iter()
+                    .map(|(p, n, t)| format!("({:.1}, {:.1}) mm: {n} nodes, mean fill time {t:.4} s", p[0], p[1]))
+                    .collect::<Vec<_>>()
+                    .join("; "),
                 summary.particles.fluid,
                 summary.steps,
                 summary.wall_time_s,
@@ -188,7 +252,7 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
             results.push(serde_json::json!({
                 "case": case.name, "dx": dx, "fill_time_s": fill.fill_time_s, "expected_fill_time_s": case.expected_fill,
                 "fill_fraction": fill.fill_fraction, "short_shot": fill.short_shot, "leaked": leaked,
-                "worst_mass_kg": worst_mass, "worst_release_kg": worst_release, "front_asymmetry_m": asym,
+                "mean_density_ratio": mean_density, "last_filled_mm": late.iter().map(|(p, n, t)| serde_json::json!({"centre": p, "nodes": n, "mean_fill_time_s": t})).collect::<Vec<_>>(), "worst_mass_kg": worst_mass, "worst_release_kg": worst_release, "front_asymmetry_m": asym,
                 "wall_time_s": summary.wall_time_s, "steps": summary.steps, "ns_per_particle_step": summary.ns_per_particle_step,
             }));
         }
