@@ -193,3 +193,13 @@ fn mesh_scene_loads_with_its_gate() {
     let sim = sprue::Simulation::new(scene).unwrap();
     assert_eq!(sim.fluid().len(), 13120);
 }
+
+#[test]
+fn bad_initial_shape_and_velocity_are_named() {
+    let msg = error_with(&[r#"initial={"sphere":{"centre":[0,0,0],"radius":-1}}"#]);
+    assert_mentions(&msg, &["initial.sphere", "positive radius"]);
+    let msg = error_with(&[r#"initial={"box":{"min":[0,0,0],"max":[0,1,1]}}"#]);
+    assert_mentions(&msg, &["initial.box", "max > min"]);
+    let msg = error_with(&[r#"initial_velocity={"valu":[1,0,0]}"#]);
+    assert_mentions(&msg, &["initial_velocity", "unknown field `valu`"]);
+}

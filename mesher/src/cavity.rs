@@ -2,7 +2,7 @@
 
 use parry3d_f64::na::Point3;
 use parry3d_f64::query::PointQuery;
-use parry3d_f64::shape::Cylinder;
+use parry3d_f64::shape::{Cuboid, Cylinder};
 
 /// The nearest point of the mold surface, seen from a query point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -86,9 +86,73 @@ impl Cavity for Pipe {
     }
 }
 
+/// An axis-aligned box: a tank, or room around a free drop or filament (its walls far away).
+#[derive(Clone, Debug)]
+pub struct BoxCavity {
+    lo: [f64; 3],
+    hi: [f64; 3],
+    cuboid: Cuboid,
+}
+
+impl BoxCavity {
+    /// The box `[lo, hi]`, m.
+    pub fn new(lo: [f64; 3], hi: [f64; 3]) -> Self {
+        let half = parry3d_f64::na::Vector3::from_fn(|a, _| 0.5 * (hi[a] - lo[a]));
+        Self {
+            lo,
+            hi,
+            cuboid: Cuboid::new(half),
+        }
+    }
+}
+
+impl Cavity for BoxCavity {
+    fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        (self.lo, self.hi)
+    }
+
+    fn surface_point(&self, p: [f64; 3]) -> SurfacePoint {
+        let local = Point3::from_slice(&std::array::from_fn::<f64, 3, _>(|a| {
+            p[a] - 0.5 * (self.lo[a] + self.hi[a])
+        }));
+        let proj = self.cuboid.project_local_point(&local, false);
+        let offset = local - proj.point;
+        let len = offset.norm();
+        let sign = if proj.is_inside { -1.0 } else { 1.0 };
+        // On the surface itself: the normal of the nearest face.
+        let normal = if len > 0.0 {
+            let n = offset * (sign / len);
+            [n.x, n.y, n.z]
+        } else {
+            let gap = |a: usize| (self.cuboid.half_extents[a] - local[a].abs(), a);
+            let (_, a) = (0..3)
+                .map(gap)
+                .fold((f64::MAX, 0), |m, g| if g.0 < m.0 { g } else { m });
+            let mut n = [0.0; 3];
+            n[a] = local[a].signum();
+            n
+        };
+        SurfacePoint {
+            distance: sign * len,
+            normal,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn box_distance_and_normal() {
+        let b = BoxCavity::new([0.0, 0.0, 0.0], [2.0, 1.0, 1.0]);
+        let sp = b.surface_point([1.0, 0.5, 0.2]);
+        assert!((sp.distance + 0.2).abs() < 1e-12, "{sp:?}");
+        assert_eq!(sp.normal, [0.0, 0.0, -1.0]);
+        let sp = b.surface_point([2.5, 0.5, 0.5]);
+        assert!((sp.distance - 0.5).abs() < 1e-12, "{sp:?}");
+        assert_eq!(sp.normal, [1.0, 0.0, 0.0]);
+    }
 
     #[test]
     fn pipe_distance_is_radius_minus_r() {

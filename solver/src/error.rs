@@ -36,6 +36,12 @@ pub enum SolverError {
     /// The mold mesh could not be used.
     #[error("mesh: {0}")]
     MeshImport(#[from] sprue_mesher::MeshImportError),
+    /// The initial fill shape holds no cavity node.
+    #[error(
+        "initial = {0} holds no particle of the cavity: put the shape inside the geometry and make \
+         it at least dx across"
+    )]
+    EmptyInitialFill(String),
     /// The inflow gate could not be opened.
     #[error("gate: {0}")]
     Gate(#[from] sprue_mesher::GateError),

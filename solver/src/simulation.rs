@@ -14,8 +14,8 @@ use crate::scene::{Field, Geometry, Inflow, InitialFill, PressureForm, Scene, Vi
 use crate::timestep::{stable_dt, Limit};
 use rayon::prelude::*;
 use sprue_mesher::{
-    boundary_layers, classify, open_gate, place_inflow_buffer, Cavity, Lattice, MeshCavity,
-    NodeKind, Pipe,
+    boundary_layers, classify, open_gate, place_inflow_buffer, BoxCavity, Cavity, Lattice,
+    MeshCavity, NodeKind, Pipe,
 };
 
 /// Which optional work a scene's step does, decided once before the time loop.
@@ -147,6 +147,7 @@ impl Simulation {
             Geometry::Pipe { radius, length } => {
                 Box::new(Pipe::new(*radius as f64, *length as f64))
             }
+            Geometry::Box { min, max } => Box::new(BoxCavity::new(*min, *max)),
             Geometry::Mesh { file, surface, .. } => {
                 Box::new(MeshCavity::new(&file.display().to_string(), surface)?)
             }
@@ -183,17 +184,31 @@ impl Simulation {
         let rho0 = scene.rho0;
         let volume = (dx * dx * dx) as Real;
         let cavity_nodes: Vec<Vec3> = nodes.cavity.iter().map(|&p| vec3(p)).collect();
-        let mut pos: Vec<Vec3> = match scene.initial {
-            InitialFill::Full => cavity_nodes.clone(),
-            InitialFill::Empty => Vec::new(),
-        };
+        let mut pos: Vec<Vec3> = nodes
+            .cavity
+            .iter()
+            .filter(|&&p| scene.initial.holds(p))
+            .map(|&p| vec3(p))
+            .collect();
         let n_fluid = pos.len();
+        if n_fluid == 0 && !matches!(scene.initial, InitialFill::Empty) {
+            return Err(SolverError::EmptyInitialFill(format!(
+                "{:?}",
+                scene.initial
+            )));
+        }
         pos.extend(buffer.iter().map(|&p| vec3(p)));
         let n = pos.len();
         let vel = (0..n)
             .map(|i| match &inflow {
                 Some(inf) if i >= n_fluid => inf.normal * inf.speed(&pos[i], 0.0),
-                _ => Vec3::zeros(),
+                _ => {
+                    let p = &pos[i];
+                    let v = scene
+                        .initial_velocity
+                        .at([p.x as f64, p.y as f64, p.z as f64]);
+                    Vec3::new(v[0] as Real, v[1] as Real, v[2] as Real)
+                }
             })
             .collect();
         let mut fluid = FluidSet {

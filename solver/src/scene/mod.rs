@@ -9,7 +9,9 @@ pub mod raw;
 mod validate;
 
 pub use error::SceneError;
-pub use raw::{BoundaryOutput, Field, InitialFill, PressureForm, Until, ViscousForm};
+pub use raw::{
+    BoundaryOutput, Field, InitialFill, InitialVelocity, PressureForm, Until, ViscousForm,
+};
 
 use crate::material::{EquationOfState, ViscosityModel};
 use crate::math::{Real, Vec3};
@@ -27,6 +29,13 @@ pub enum Geometry {
         radius: Real,
         /// Length of one period, m.
         length: Real,
+    },
+    /// An axis-aligned box, m.
+    Box {
+        /// Lower corner, m.
+        min: [f64; 3],
+        /// Upper corner, m.
+        max: [f64; 3],
     },
     /// A closed triangle mesh, loaded, checked and scaled to metres.
     Mesh {
@@ -102,8 +111,10 @@ pub struct Scene {
     pub output: OutputSpec,
     /// Inflow through the gate.
     pub inflow: Option<Inflow>,
-    /// Whether the cavity starts full of fluid or empty.
+    /// Whether the cavity starts full of fluid, empty, or filled inside a shape.
     pub initial: InitialFill,
+    /// The fluid's velocity at t = 0.
+    pub initial_velocity: InitialVelocity,
     /// When the run ends.
     pub until: Until,
     /// Fill fraction at which the cavity counts as full.

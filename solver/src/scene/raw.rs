@@ -38,6 +38,7 @@ pub struct RawScene {
     pub output: RawOutput,
     pub inflow: Option<RawInflow>,
     pub initial: Option<InitialFill>,
+    pub initial_velocity: Option<InitialVelocity>,
     #[serde(default)]
     pub until: Until,
     #[serde(default)]
@@ -59,12 +60,55 @@ pub struct RawInflow {
     pub ramp: f64,
 }
 
-/// What the cavity holds at t = 0.
-#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
+/// What the cavity holds at t = 0: nothing, all of it, or the cavity nodes inside a shape
+/// (m): a drop, a water column.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum InitialFill {
     Empty,
     Full,
+    Sphere { centre: [f64; 3], radius: f64 },
+    Box { min: [f64; 3], max: [f64; 3] },
+}
+
+impl InitialFill {
+    /// Whether a cavity node at `p` starts as fluid.
+    pub fn holds(&self, p: [f64; 3]) -> bool {
+        match self {
+            InitialFill::Empty => false,
+            InitialFill::Full => true,
+            InitialFill::Sphere { centre, radius } => {
+                (0..3).map(|a| (p[a] - centre[a]).powi(2)).sum::<f64>() <= radius * radius
+            }
+            InitialFill::Box { min, max } => (0..3).all(|a| p[a] >= min[a] && p[a] <= max[a]),
+        }
+    }
+}
+
+/// Initial velocity `value + gradient (x - about)`, m/s: uniform (a falling drop) or linear
+/// (the stretching sphere of the tensile-instability test).
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct InitialVelocity {
+    #[serde(default)]
+    pub value: [f64; 3],
+    /// Row i is d v_i / d x, 1/s.
+    #[serde(default)]
+    pub gradient: [[f64; 3]; 3],
+    #[serde(default)]
+    pub about: [f64; 3],
+}
+
+impl InitialVelocity {
+    /// The velocity at `p`.
+    pub fn at(&self, p: [f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|i| {
+            self.value[i]
+                + (0..3)
+                    .map(|j| self.gradient[i][j] * (p[j] - self.about[j]))
+                    .sum::<f64>()
+        })
+    }
 }
 
 /// When the run ends.
@@ -120,6 +164,8 @@ pub enum Axis {
 pub enum RawGeometry {
     /// A straight pipe along z, periodic in z.
     Pipe { radius: f64, length: f64 },
+    /// An axis-aligned box, m: a tank, or room around a free drop.
+    Box { min: [f64; 3], max: [f64; 3] },
     /// A closed STL or OBJ surface (path relative to the scene file), in file units times `scale`.
     Mesh {
         file: String,

@@ -135,6 +135,24 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
                 [2.0 * radius, 2.0 * radius, length],
             )
         }
+        RawGeometry::Box { min, max } => {
+            if !(0..3).all(|a| min[a].is_finite() && max[a].is_finite() && max[a] > min[a]) {
+                return Err(ck.fail(
+                    "geometry",
+                    format!("min {min:?}, max {max:?}"),
+                    "a box needs finite corners with max > min along every axis (m)",
+                ));
+            }
+            if periodic.iter().any(|&p| p) {
+                return Err(ck.fail(
+                    "periodic",
+                    format!("{:?}", raw.periodic),
+                    "a box geometry has walls all round: remove \"periodic\"",
+                ));
+            }
+            let extents: [Real; 3] = std::array::from_fn(|a| (max[a] - min[a]) as Real);
+            (Geometry::Box { min, max }, extents)
+        }
         RawGeometry::Mesh {
             file: mesh_file,
             scale,
@@ -426,6 +444,7 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
         Geometry::Pipe { radius, length } => {
             std::f64::consts::PI as Real * radius * radius * length
         }
+        Geometry::Box { min, max } => (0..3).map(|a| (max[a] - min[a]) as Real).product(),
     };
     let fill_interval = match raw.fill.interval {
         Some(iv) => ck.positive("fill.interval", iv, "the fill-map interval (s)")?,
@@ -446,14 +465,51 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
             "delta above 1 over-diffuses the density; 0.1 is usual",
         ));
     }
+    let initial = raw.initial.unwrap_or(if inflow.is_some() {
+        super::InitialFill::Empty
+    } else {
+        super::InitialFill::Full
+    });
+    match initial {
+        super::InitialFill::Sphere { centre, radius } => {
+            if !(radius.is_finite() && radius > 0.0 && centre.iter().all(|c| c.is_finite())) {
+                return Err(ck.fail(
+                    "initial.sphere",
+                    format!("centre {centre:?}, radius {radius}"),
+                    "a sphere needs a finite centre and a positive radius (m)",
+                ));
+            }
+        }
+        super::InitialFill::Box { min, max } => {
+            if !(0..3).all(|a| min[a].is_finite() && max[a].is_finite() && max[a] > min[a]) {
+                return Err(ck.fail(
+                    "initial.box",
+                    format!("min {min:?}, max {max:?}"),
+                    "a box needs finite corners with max > min along every axis (m)",
+                ));
+            }
+        }
+        _ => {}
+    }
+    if let Some(v) = &raw.initial_velocity {
+        let all = v
+            .value
+            .iter()
+            .chain(v.gradient.iter().flatten())
+            .chain(&v.about);
+        if !all.into_iter().all(|c| c.is_finite()) {
+            return Err(ck.fail(
+                "initial_velocity",
+                format!("{v:?}"),
+                "must be finite (m/s, 1/s, m)",
+            ));
+        }
+    }
     Ok(Scene {
         density_diffusion,
         inflow,
-        initial: raw.initial.unwrap_or(if inflow.is_some() {
-            super::InitialFill::Empty
-        } else {
-            super::InitialFill::Full
-        }),
+        initial,
+        initial_velocity: raw.initial_velocity.unwrap_or_default(),
         until,
         full_fraction: full_fraction as Real,
         fill_interval,
