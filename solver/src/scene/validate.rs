@@ -471,23 +471,23 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
         super::InitialFill::Full
     });
     match initial {
-        super::InitialFill::Sphere { centre, radius } => {
-            if !(radius.is_finite() && radius > 0.0 && centre.iter().all(|c| c.is_finite())) {
-                return Err(ck.fail(
-                    "initial.sphere",
-                    format!("centre {centre:?}, radius {radius}"),
-                    "a sphere needs a finite centre and a positive radius (m)",
-                ));
-            }
+        super::InitialFill::Sphere { centre, radius }
+            if !(radius.is_finite() && radius > 0.0 && centre.iter().all(|c| c.is_finite())) =>
+        {
+            return Err(ck.fail(
+                "initial.sphere",
+                format!("centre {centre:?}, radius {radius}"),
+                "a sphere needs a finite centre and a positive radius (m)",
+            ));
         }
-        super::InitialFill::Box { min, max } => {
-            if !(0..3).all(|a| min[a].is_finite() && max[a].is_finite() && max[a] > min[a]) {
-                return Err(ck.fail(
-                    "initial.box",
-                    format!("min {min:?}, max {max:?}"),
-                    "a box needs finite corners with max > min along every axis (m)",
-                ));
-            }
+        super::InitialFill::Box { min, max }
+            if !(0..3).all(|a| min[a].is_finite() && max[a].is_finite() && max[a] > min[a]) =>
+        {
+            return Err(ck.fail(
+                "initial.box",
+                format!("min {min:?}, max {max:?}"),
+                "a box needs finite corners with max > min along every axis (m)",
+            ));
         }
         _ => {}
     }
