@@ -103,7 +103,7 @@ fn last_filled(fill_time_vtu: &Path) -> anyhow::Result<Vec<([f64; 2], usize, f64
             (centre, n, if nf > 0 { st / nf as f64 } else { -1.0 })
         })
         .collect();
-    v.sort_by(|a, b| b.1.cmp(&a.1));
+    v.sort_by_key(|e| std::cmp::Reverse(e.1));
     v.truncate(3);
     Ok(v)
 }
