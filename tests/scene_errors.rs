@@ -203,3 +203,16 @@ fn bad_initial_shape_and_velocity_are_named() {
     let msg = error_with(&[r#"initial_velocity={"valu":[1,0,0]}"#]);
     assert_mentions(&msg, &["initial_velocity", "unknown field `valu`"]);
 }
+
+#[test]
+fn free_surface_terms_are_checked_and_refused_with_the_consistent_form() {
+    let msg = error_with(&[r#"artificial_stress={"eps":2}"#]);
+    assert_mentions(&msg, &["artificial_stress.eps", "0.2-0.3"]);
+    let msg = error_with(&[r#"artificial_stress={"n":2.5}"#]);
+    assert_mentions(&msg, &["artificial_stress.n", "whole number"]);
+    let msg = error_with(&[r#"artificial_viscosity={"alpha":-1}"#]);
+    assert_mentions(&msg, &["artificial_viscosity.alpha"]);
+    // The pipe scene uses the consistent pressure form.
+    let msg = error_with(&[r#"artificial_stress={"eps":0.3}"#]);
+    assert_mentions(&msg, &["momentum.pressure", "symmetric"]);
+}

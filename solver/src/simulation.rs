@@ -25,6 +25,8 @@ pub struct Features {
     pub shear_in_step: bool,
     /// The stress form is used: extra stress per particle, extrapolated to walls.
     pub stress: bool,
+    /// Artificial stress against the tensile instability (needs the extra stress too).
+    pub artificial_stress: bool,
     /// The scene has boundary particles.
     pub walls: bool,
 }
@@ -43,6 +45,7 @@ struct Workspace {
     mu: Vec<Real>,
     gdot: Vec<Real>,
     tau: Vec<Mat3>,
+    art: Vec<Mat3>,
     wall_p: Vec<Real>,
     wall_rho: Vec<Real>,
     wall_v: Vec<Vec3>,
@@ -70,7 +73,7 @@ impl InflowState {
 
 impl Workspace {
     /// Appends the per-particle slots of one new fluid particle with acceleration `acc`.
-    fn grow_by_one(&mut self, acc: Vec3, stress: bool) {
+    fn grow_by_one(&mut self, acc: Vec3, feat: Features) {
         let z = Vec3::zeros();
         self.pos_new.push(z);
         self.vel_pred.push(z);
@@ -82,8 +85,11 @@ impl Workspace {
         self.p.push(0.0);
         self.mu.push(0.0);
         self.gdot.push(0.0);
-        if stress {
+        if feat.stress || feat.artificial_stress {
             self.tau.push(Mat3::zeros());
+        }
+        if feat.artificial_stress {
+            self.art.push(Mat3::zeros());
         }
     }
 }
@@ -268,9 +274,11 @@ impl Simulation {
             WrapKind::None
         };
         let stress = scene.viscous_form == ViscousForm::Stress;
+        let art = scene.artificial_stress.is_some();
         let features = Features {
-            shear_in_step: stress || scene.viscosity.is_shear_dependent(),
+            shear_in_step: stress || art || scene.viscosity.is_shear_dependent(),
             stress,
+            artificial_stress: art,
             walls: !boundary.is_empty(),
         };
         let nb = boundary.len();
@@ -285,7 +293,12 @@ impl Simulation {
             p: vec![0.0; n],
             mu: vec![0.0; n],
             gdot: vec![0.0; n],
-            tau: if stress {
+            tau: if stress || art {
+                vec![Mat3::zeros(); n]
+            } else {
+                Vec::new()
+            },
+            art: if art {
                 vec![Mat3::zeros(); n]
             } else {
                 Vec::new()
@@ -466,7 +479,7 @@ impl Simulation {
             f.id.push(self.next_id);
             f.kind.push(kind::INFLOW);
             self.next_id += 1;
-            self.ws.grow_by_one(a, self.features.stress);
+            self.ws.grow_by_one(a, self.features);
         }
         self.inflow = Some(inf);
     }
@@ -553,6 +566,14 @@ impl Simulation {
             } else {
                 (0.0, 0.0)
             },
+            artificial_stress: match scene.artificial_stress {
+                Some(a) => (1.0 / self.kernel.w(scene.dx), a.n),
+                None => (0.0, 0),
+            },
+            artificial_viscosity: match scene.artificial_viscosity {
+                Some((alpha, beta)) => (alpha * scene.eos.sound_speed(), beta),
+                None => (0.0, 0.0),
+            },
         };
         if self.inflow.is_some() {
             // The buffer's pressure (and density) from the fluid in front of it.
@@ -602,6 +623,7 @@ impl Simulation {
                 p: &ws.p,
                 mu: &[],
                 tau: &[],
+                art: &[],
             };
             let out = ShearState {
                 gdot: &mut ws.gdot,
@@ -609,6 +631,9 @@ impl Simulation {
                 tau: &mut ws.tau,
             };
             velocity_gradient::compute(&ctx, &fluid, &wall, &scene.viscosity, out);
+        }
+        if let Some(a) = scene.artificial_stress {
+            passes::artificial_stress::compute(a.eps, &ws.p, &ws.tau, &ws.rho_pred, &mut ws.art);
         }
         if feat.stress && feat.walls {
             boundary::extrapolate_stress(
@@ -637,24 +662,36 @@ impl Simulation {
             p: &ws.p,
             mu: &ws.mu,
             tau: &ws.tau,
+            art: &ws.art,
         };
         let (acc, drho) = (&mut ws.acc_new, &mut ws.drho_new);
         let consistent = scene.pressure_form == PressureForm::Consistent;
         let diffusion = scene.density_diffusion > 0.0;
-        macro_rules! rates {
-            ($c:literal, $s:literal, $d:literal) => {
-                momentum::rates::<W, $c, $s, $d>(&ctx, &fluid, &wall, acc, drho)
+        // One monomorphised pair loop per combination of terms: a pair pays only for its own.
+        // The consistent pressure form is for confined flow, without the free-surface terms.
+        let av = scene.artificial_viscosity.is_some();
+        macro_rules! call {
+            ($c:literal, $s:literal, $d:literal, $a:literal, $v:literal) => {
+                momentum::rates::<W, $c, $s, $d, $a, $v>(&ctx, &fluid, &wall, acc, drho)
             };
         }
-        match (consistent, feat.stress, diffusion) {
-            (false, false, false) => rates!(false, false, false),
-            (false, true, false) => rates!(false, true, false),
-            (true, false, false) => rates!(true, false, false),
-            (true, true, false) => rates!(true, true, false),
-            (false, false, true) => rates!(false, false, true),
-            (false, true, true) => rates!(false, true, true),
-            (true, false, true) => rates!(true, false, true),
-            (true, true, true) => rates!(true, true, true),
+        macro_rules! confined {
+            ($c:literal, $s:literal, $d:literal) => {
+                call!($c, $s, $d, false, false)
+            };
+        }
+        // Turns run-time flags into compile-time parameters, one branch per flag.
+        macro_rules! pick {
+            ($f:ident [$($done:literal),*]) => { $f!($($done),*) };
+            ($f:ident [$($done:literal),*] $b:expr $(, $rest:expr)*) => {
+                if $b { pick!($f [$($done,)* true] $($rest),*) }
+                else { pick!($f [$($done,)* false] $($rest),*) }
+            };
+        }
+        if consistent {
+            pick!(confined [true] feat.stress, diffusion)
+        } else {
+            pick!(call [false] feat.stress, diffusion, feat.artificial_stress, av)
         }
     }
 
@@ -720,6 +757,8 @@ impl Simulation {
             body_force: self.scene.body_force,
             density_diffusion: 0.0,
             repulsion: (0.0, 0.0),
+            artificial_stress: (0.0, 0),
+            artificial_viscosity: (0.0, 0.0),
         };
         let wall = WallView {
             pos: &self.boundary.pos,
@@ -738,6 +777,7 @@ impl Simulation {
             p: &ws.p,
             mu: &[],
             tau: &[],
+            art: &[],
         };
         let out = ShearState {
             gdot: &mut ws.gdot,

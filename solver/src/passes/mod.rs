@@ -4,6 +4,7 @@
 //! output slot, in parallel with rayon. No atomics, and the result does not depend on the
 //! number of threads. Passes read a [`StepContext`] plus particle views and write output slices.
 
+pub mod artificial_stress;
 pub mod boundary;
 pub mod inflow;
 pub mod momentum;
@@ -35,6 +36,11 @@ pub struct StepContext<'a, W: Wrap> {
     pub density_diffusion: Real,
     /// Strength D of the Lennard-Jones wall repulsion, m^2/s^2 (0: off), and its range r0, m.
     pub repulsion: (Real, Real),
+    /// Artificial stress: `1 / W(dx)` and the exponent n of `f_ab = W(r) / W(dx)` (unused
+    /// unless the scene turns it on).
+    pub artificial_stress: (Real, i32),
+    /// Artificial viscosity: `alpha c` (m/s) and `beta` (unused unless the scene turns it on).
+    pub artificial_viscosity: (Real, Real),
 }
 
 impl<W: Wrap> StepContext<'_, W> {
@@ -63,6 +69,8 @@ pub struct FluidView<'a> {
     pub mu: &'a [Real],
     /// Extra (viscous) stress, Pa; empty unless the stress form is in use.
     pub tau: &'a [Mat3],
+    /// Artificial stress `R_a`, m^5/(kg s^2); empty unless it is on.
+    pub art: &'a [Mat3],
 }
 
 /// The boundary state a rate evaluation reads.
@@ -128,6 +136,8 @@ pub(crate) mod testing {
                 body_force: Vec3::zeros(),
                 density_diffusion: 0.0,
                 repulsion: (0.0, 0.0),
+                artificial_stress: (0.0, 0),
+                artificial_viscosity: (0.0, 0.0),
             }
         }
     }

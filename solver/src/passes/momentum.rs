@@ -31,8 +31,18 @@ use rayon::prelude::*;
 ///
 /// `CONSISTENT` picks the consistent pressure gradient over the symmetric one; `STRESS` picks
 /// the stress-form viscous term over the Morris one; `DIFFUSION` adds delta-SPH density diffusion
-/// with coefficient `ctx.density_diffusion` (delta h c).
-pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool, const DIFFUSION: bool>(
+/// with coefficient `ctx.density_diffusion` (delta h c); `ART` adds the artificial stress
+/// `m_b (R_a + R_b) f_ab^n . grad_a W_ab` between fluid particles (see
+/// [`super::artificial_stress`]); `AV` adds Monaghan's artificial viscosity
+/// `-m_b Pi_ab grad_a W_ab` for approaching pairs, fluid and wall.
+pub fn rates<
+    W: Wrap,
+    const CONSISTENT: bool,
+    const STRESS: bool,
+    const DIFFUSION: bool,
+    const ART: bool,
+    const AV: bool,
+>(
     ctx: &StepContext<'_, W>,
     fluid: &FluidView<'_>,
     wall: &WallView<'_>,
@@ -43,6 +53,16 @@ pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool, const DIFFUSIO
     let r2max = ctx.support2();
     let eta2 = 0.01 * k.h() * k.h();
     let (d_lj, r0) = ctx.repulsion;
+    let (av_alpha_c, av_beta) = ctx.artificial_viscosity;
+    // Monaghan's Pi_ab for a pair approaching at v_ab . x_ab = vr < 0 (else zero).
+    let pi_ab = |vr: Real, r2: Real, rho_mean: Real| -> Real {
+        if vr < 0.0 {
+            let mu = k.h() * vr / (r2 + eta2);
+            (-av_alpha_c * mu + av_beta * mu * mu) / rho_mean
+        } else {
+            0.0
+        }
+    };
     acc.par_iter_mut()
         .zip(drho.par_iter_mut())
         .enumerate()
@@ -72,10 +92,19 @@ pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool, const DIFFUSIO
                 fluid.pos,
                 r2max,
                 |b, d, r2| {
-                    let f = k.dw_over_r(r2.sqrt());
+                    let r = r2.sqrt();
+                    let f = k.dw_over_r(r);
                     let g = d * f;
                     let (m_b, rho_b, p_b) = (fluid.mass[b], fluid.rho[b], fluid.p[b]);
                     let vab = va - fluid.vel[b];
+                    if AV {
+                        dv -= g * (m_b * pi_ab(vab.dot(&d), r2, 0.5 * (rho_a + rho_b)));
+                    }
+                    if ART {
+                        let (inv_wdx, n) = ctx.artificial_stress;
+                        let fab = (k.w(r) * inv_wdx).powi(n);
+                        dv += ((fluid.art[a] + fluid.art[b]) * g) * (m_b * fab);
+                    }
                     dr += m_b * vab.dot(&g);
                     if DIFFUSION {
                         let psi = 2.0 * (m_b / rho_b) * (rho_a - rho_b) * r2 * f / (r2 + eta2);
@@ -108,6 +137,9 @@ pub fn rates<W: Wrap, const CONSISTENT: bool, const STRESS: bool, const DIFFUSIO
                     dr += m_b * va.dot(&g);
                     let pterm = pressure_term(p_b, rho_b);
                     dv -= g * (m_b * pterm);
+                    if AV {
+                        dv -= g * (m_b * pi_ab(va.dot(&d), r2, 0.5 * (rho_a + rho_b)));
+                    }
                     if d_lj > 0.0 && r2 < r0 * r0 && wall.kind[w] == kind::WALL {
                         let q2 = r0 * r0 / r2;
                         let q4 = q2 * q2;
@@ -165,6 +197,7 @@ mod tests {
             p: &p,
             mu: &mu,
             tau: &tau,
+            art: &[],
         };
         let wall = WallView {
             pos: &[],
@@ -177,7 +210,9 @@ mod tests {
         };
         let mut acc = vec![Vec3::zeros(); n];
         let mut drho = vec![0.0; n];
-        rates::<NoWrap, CONSISTENT, STRESS, false>(&ctx, &fluid, &wall, &mut acc, &mut drho);
+        rates::<NoWrap, CONSISTENT, STRESS, false, false, false>(
+            &ctx, &fluid, &wall, &mut acc, &mut drho,
+        );
         let total: Vec3 = acc.iter().zip(&mass).map(|(a, m)| a * *m).sum();
         let scale: Real = acc.iter().zip(&mass).map(|(a, m)| a.norm() * m).sum();
         total.norm() / scale
@@ -225,6 +260,8 @@ mod term_tests {
             body_force: Vec3::zeros(),
             density_diffusion: 0.5,
             repulsion,
+            artificial_stress: (0.0, 0),
+            artificial_viscosity: (0.0, 0.0),
         };
         let (vel, rho, mass) = (
             vec![Vec3::zeros(); 2],
@@ -240,6 +277,7 @@ mod term_tests {
             p: &p,
             mu: &mu,
             tau: &[],
+            art: &[],
         };
         let nw = wall_pos.len();
         let (wp, wr, wv, wk) = (
@@ -258,7 +296,9 @@ mod term_tests {
             kind: &wk,
         };
         let (mut acc, mut drho) = (vec![Vec3::zeros(); 2], vec![0.0; 2]);
-        rates::<NoWrap, false, false, DIFFUSION>(&ctx, &fluid, &wall, &mut acc, &mut drho);
+        rates::<NoWrap, false, false, DIFFUSION, false, false>(
+            &ctx, &fluid, &wall, &mut acc, &mut drho,
+        );
         (acc, drho)
     }
 

@@ -154,6 +154,7 @@ mod lattice_tests {
             p: &[],
             mu: &[],
             tau: &[],
+            art: &[],
         };
         let wall = WallView {
             pos: &[],

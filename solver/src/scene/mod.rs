@@ -123,6 +123,10 @@ pub struct Scene {
     pub fill_interval: Real,
     /// delta of the delta-SPH density diffusion (0: off).
     pub density_diffusion: Real,
+    /// Artificial stress against the tensile instability (off: None).
+    pub artificial_stress: Option<crate::passes::artificial_stress::ArtificialStress>,
+    /// Monaghan's artificial viscosity (alpha, beta) for approaching pairs (off: None).
+    pub artificial_viscosity: Option<(Real, Real)>,
 }
 
 /// Inflow through the gate (METHOD.md section 7).

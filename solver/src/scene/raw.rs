@@ -45,6 +45,35 @@ pub struct RawScene {
     pub fill: RawFill,
     #[serde(default)]
     pub density_diffusion: f64,
+    pub artificial_stress: Option<RawArtificialStress>,
+    pub artificial_viscosity: Option<RawArtificialViscosity>,
+}
+
+/// Monaghan's artificial viscosity: Pi_ab = (-alpha c mu_ab + beta mu_ab^2) / rho_mean.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawArtificialViscosity {
+    pub alpha: f64,
+    #[serde(default)]
+    pub beta: f64,
+}
+
+/// Artificial stress (Monaghan 2000): strength and exponent.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawArtificialStress {
+    #[serde(default = "eps_default")]
+    pub eps: f64,
+    #[serde(default = "n_default")]
+    pub n: f64,
+}
+
+fn eps_default() -> f64 {
+    0.3
+}
+
+fn n_default() -> f64 {
+    4.0
 }
 
 /// Inflow through the gate.

@@ -2,7 +2,7 @@
 //! name the field and say what to do.
 
 use super::raw::{Axis, Field, NoSlipRaw, RawEos, RawGate, RawGeometry, RawScene, RawViscosity};
-use super::{Geometry, OutputSpec, Scene, SceneError};
+use super::{Geometry, OutputSpec, PressureForm, Scene, SceneError};
 use crate::material::{EquationOfState, ViscosityModel};
 use crate::math::{Real, Vec3};
 use crate::passes::boundary::NoSlip;
@@ -465,6 +465,53 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
             "delta above 1 over-diffuses the density; 0.1 is usual",
         ));
     }
+    let artificial_stress = match &raw.artificial_stress {
+        None => None,
+        Some(a) => {
+            if !(a.eps > 0.0 && a.eps <= 1.0) {
+                return Err(ck.fail(
+                    "artificial_stress.eps",
+                    a.eps,
+                    "must lie in (0, 1]; 0.2-0.3 is usual (Monaghan 2000)",
+                ));
+            }
+            if !(a.n >= 1.0 && a.n <= 8.0 && a.n.fract() == 0.0) {
+                return Err(ck.fail(
+                    "artificial_stress.n",
+                    a.n,
+                    "must be a whole number from 1 to 8; 4 is usual",
+                ));
+            }
+            Some(crate::passes::artificial_stress::ArtificialStress {
+                eps: a.eps as Real,
+                n: a.n as i32,
+            })
+        }
+    };
+    let artificial_viscosity = match &raw.artificial_viscosity {
+        None => None,
+        Some(av) => {
+            let alpha = ck.non_negative(
+                "artificial_viscosity.alpha",
+                av.alpha,
+                "alpha (0.01-0.1 is usual)",
+            )?;
+            let beta =
+                ck.non_negative("artificial_viscosity.beta", av.beta, "beta (0 or 2 alpha)")?;
+            Some((alpha, beta))
+        }
+    };
+    if raw.momentum.pressure == PressureForm::Consistent
+        && (artificial_stress.is_some() || artificial_viscosity.is_some())
+    {
+        return Err(ck.fail(
+            "momentum.pressure",
+            "consistent",
+            "the consistent pressure form is for confined flow; artificial stress and \
+             artificial viscosity belong to free-surface flow with the symmetric form: set \
+             momentum.pressure = \"symmetric\"",
+        ));
+    }
     let initial = raw.initial.unwrap_or(if inflow.is_some() {
         super::InitialFill::Empty
     } else {
@@ -507,6 +554,8 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
     }
     Ok(Scene {
         density_diffusion,
+        artificial_stress,
+        artificial_viscosity,
         inflow,
         initial,
         initial_velocity: raw.initial_velocity.unwrap_or_default(),
