@@ -55,6 +55,9 @@ struct Workspace {
     tmp_r: Vec<Real>,
     tmp_u: Vec<u32>,
     tmp_k: Vec<u8>,
+    /// Per cell: whether a cell of its stencil holds fluid (boundary particles elsewhere skip
+    /// the wall pass).
+    fluid_near: Vec<bool>,
 }
 
 impl InflowState {
@@ -513,9 +516,30 @@ impl Simulation {
 
     /// Sorts the fluid by the cell of `pos_new` and reorders every per-particle array with it.
     fn sort_fluid(&mut self) {
-        let Some(perm) = self.fluid_cells.sort(&self.grid, &self.ws.pos_new) else {
+        let sorted = self
+            .fluid_cells
+            .sort(&self.grid, &self.ws.pos_new)
+            .is_some();
+        if self.features.walls {
+            // Which cells have fluid in their stencil.
+            let near = &mut self.ws.fluid_near;
+            near.clear();
+            near.resize(self.grid.n_cells(), false);
+            let start = &self.fluid_cells.start;
+            let [nx, ny, _] = self.grid.dims();
+            for c in 0..self.grid.n_cells() {
+                if start[c + 1] > start[c] {
+                    let coords = [c % nx, (c / nx) % ny, c / (nx * ny)];
+                    for &s in self.grid.stencil(coords).cells() {
+                        near[s as usize] = true;
+                    }
+                }
+            }
+        }
+        if !sorted {
             return;
-        };
+        }
+        let perm = self.fluid_cells.permutation();
         use crate::neighbors::permute;
         let (f, ws) = (&mut self.fluid, &mut self.ws);
         for v in [&mut f.pos, &mut f.vel, &mut ws.pos_new, &mut ws.acc] {
@@ -603,7 +627,9 @@ impl Simulation {
                 v_ghost: &mut ws.wall_v,
                 wsum: &mut ws.wall_wsum,
             };
-            boundary::extrapolate(&ctx, &near, &self.boundary.pos, &eos, scene.no_slip, out);
+            let fluid_near = &ws.fluid_near;
+            let pos = &self.boundary.pos;
+            boundary::extrapolate(&ctx, &near, fluid_near, pos, &eos, scene.no_slip, out);
         }
         let wall = WallView {
             pos: &self.boundary.pos,

@@ -170,6 +170,11 @@ impl CellList {
         }
         Some(&self.perm)
     }
+
+    /// The permutation of the last [`Self::sort`] that returned one.
+    pub fn permutation(&self) -> &[u32] {
+        &self.perm
+    }
 }
 
 /// Reorders `v` by `perm` through the scratch buffer `tmp` (no allocation once `tmp` has grown).

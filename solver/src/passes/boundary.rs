@@ -48,6 +48,7 @@ pub struct FluidNear<'a> {
 pub fn extrapolate<W: Wrap>(
     ctx: &StepContext<'_, W>,
     fluid: &FluidNear<'_>,
+    fluid_near: &[bool],
     wall_pos: &[Vec3],
     eos: &EquationOfState,
     no_slip: NoSlip,
@@ -67,7 +68,17 @@ pub fn extrapolate<W: Wrap>(
         .with_min_len(MIN_CHUNK)
         .for_each(|(w, (((p, rho), vg), ws))| {
             let xw = wall_pos[w];
-            let st = ctx.grid.stencil(ctx.grid.coords(&xw));
+            let c = ctx.grid.coords(&xw);
+            if !fluid_near.is_empty() && !fluid_near[ctx.grid.index(c)] {
+                // No fluid in any neighbouring cell: nothing to extrapolate (most of a mold
+                // that is filling, most of a tank's walls).
+                *ws = 0.0;
+                *p = rest_p;
+                *rho = eos.density(rest_p);
+                *vg = Vec3::zeros();
+                return;
+            }
+            let st = ctx.grid.stencil(c);
             let (mut sw, mut spw) = (0.0, 0.0);
             let (mut srx, mut svw) = (Vec3::zeros(), Vec3::zeros());
             for_each_neighbour(

@@ -1,0 +1,77 @@
+//! The impacting drop of CASES.md case 3 at a coarse resolution (D/dx = 10, to tU/D = 1): no
+//! particle crosses the plate, the contact patch spreads past the drop's diameter, and it is
+//! as wide along x as along y (the 3D result is axisymmetric), and the shear-thinning (Cross)
+//! drop spreads wider than the Newtonian one.
+
+// Casts from `Real` are no-ops in the f64 build, needed with sprue's f32 feature.
+#![allow(clippy::unnecessary_cast)]
+
+use sprue::Simulation;
+use sprue_tests::scene;
+
+/// Width of the contact patch along `axis`: the extent of the particles within 1.5 dx of the
+/// plate, plus one spacing.
+fn patch_width(sim: &Simulation, axis: usize, dx: f64) -> f64 {
+    let f = sim.fluid();
+    let near: Vec<f64> = f
+        .pos
+        .iter()
+        .filter(|p| (p.z as f64) < 1.5 * dx)
+        .map(|p| p[axis] as f64)
+        .collect();
+    if near.is_empty() {
+        return 0.0;
+    }
+    near.iter().cloned().fold(f64::MIN, f64::max) - near.iter().cloned().fold(f64::MAX, f64::min)
+        + dx
+}
+
+#[test]
+fn drop_spreads_evenly_and_stays_above_the_plate() {
+    let mut widths = Vec::new();
+    for name in ["drop.json", "drop_cross.json"] {
+        let sc = scene(name, &["dx=2e-3", "t_end=0.02"]);
+        let dx = sc.dx as f64;
+        let mut sim = Simulation::new(sc).unwrap_or_else(|e| panic!("{e}"));
+        let n = sim.fluid().len();
+        let mut lowest = f64::MAX;
+        while sim.time() < 0.02 {
+            sim.step(sprue::math::Real::MAX)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            let z = sim
+                .fluid()
+                .pos
+                .iter()
+                .map(|p| p.z as f64)
+                .fold(f64::MAX, f64::min);
+            lowest = lowest.min(z);
+        }
+        let (wx, wy) = (patch_width(&sim, 0, dx), patch_width(&sim, 1, dx));
+        println!(
+            "{name}: {n} particles, {} steps to t = {:.4} s: W_x/D = {:.3}, W_y/D = {:.3}, lowest particle z = {:.3e} m",
+            sim.steps(),
+            sim.time(),
+            wx / 0.02,
+            wy / 0.02,
+            lowest
+        );
+        assert!(
+            lowest > 0.0,
+            "{name}: a particle crossed the plate (z = {lowest})"
+        );
+        assert!(
+            wx > 0.02,
+            "{name}: the patch {wx} m is not wider than the drop"
+        );
+        assert!(
+            (wx - wy).abs() <= dx,
+            "{name}: W_x = {wx} and W_y = {wy} differ by more than dx"
+        );
+        widths.push(wx);
+    }
+    // Measured 1.686 D (Cross) against 1.436 D (Newtonian) at tU/D = 1.
+    assert!(
+        widths[1] > widths[0] + 0.02 / 10.0,
+        "the shear-thinning drop must spread wider: {widths:?}"
+    );
+}
