@@ -11,6 +11,8 @@ pub enum Quantity {
     Velocity,
     /// Density is not finite, or too far from the reference density.
     Density,
+    /// The particle left the domain (the cavity's bounding box with its boundary layers).
+    Escaped,
 }
 
 impl std::fmt::Display for Quantity {
@@ -19,6 +21,7 @@ impl std::fmt::Display for Quantity {
             Quantity::Position => "position",
             Quantity::Velocity => "velocity",
             Quantity::Density => "density",
+            Quantity::Escaped => "left the domain by (m)",
         })
     }
 }

@@ -83,8 +83,35 @@ pub struct StepStats {
 /// The first particle (lowest index) whose new state is bad, with the quantity and its value.
 pub type Violation = (usize, Quantity, Real);
 
+/// The box a fluid particle must stay in: the cavity's bounding box with its boundary layers,
+/// unbounded along periodic axes. A particle outside it has gone through the walls.
+#[derive(Clone, Copy, Debug)]
+pub struct Domain {
+    /// Lower corner, m.
+    pub lo: Vec3,
+    /// Upper corner, m.
+    pub hi: Vec3,
+    /// Periodic axes (never left).
+    pub periodic: [bool; 3],
+}
+
+impl Domain {
+    /// How far `p` is outside the box, m (0 inside).
+    #[inline(always)]
+    pub fn outside(&self, p: &Vec3) -> Real {
+        let mut d: Real = 0.0;
+        for a in 0..3 {
+            if !self.periodic[a] {
+                d = d.max(self.lo[a] - p[a]).max(p[a] - self.hi[a]);
+            }
+        }
+        d
+    }
+}
+
 /// Final kick of velocity and density into `vel_out`, `rho_out`, with the stability monitor: a
-/// non-finite position, velocity or density, or a density error beyond `max_density_error`.
+/// non-finite position, velocity or density, a density error beyond `max_density_error`, or a
+/// particle outside `domain`.
 #[allow(clippy::too_many_arguments)]
 pub fn correct(
     dt: Real,
@@ -94,6 +121,7 @@ pub fn correct(
     mass: &[Real],
     rho0: Real,
     max_density_error: Real,
+    domain: &Domain,
     vel_out: &mut [Vec3],
     rho_out: &mut [Real],
 ) -> Result<StepStats, Violation> {
@@ -117,7 +145,8 @@ pub fn correct(
                 } else if derr.is_nan() || derr > max_density_error {
                     Some((i, Quantity::Density, *r))
                 } else {
-                    None
+                    let out = domain.outside(&pos_new[i]);
+                    (out > 0.0).then_some((i, Quantity::Escaped, out))
                 };
                 if bad.is_none() {
                     bad = violation;
@@ -148,5 +177,48 @@ pub fn correct(
     match bad {
         Some(v) => Err(v),
         None => Ok(stats),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The monitor names the first bad particle: here one that went through the floor.
+    #[test]
+    fn a_particle_outside_the_domain_stops_the_step() {
+        let domain = Domain {
+            lo: Vec3::zeros(),
+            hi: Vec3::repeat(1.0),
+            periodic: [false, false, false],
+        };
+        let pos = vec![Vec3::repeat(0.5), Vec3::new(0.5, 0.5, -0.25)];
+        let v = vec![Vec3::zeros(); 2];
+        let r = vec![1000.0; 2];
+        let z = vec![0.0; 2];
+        let (mut vo, mut ro) = (v.clone(), r.clone());
+        let run = |domain: &Domain, vo: &mut [Vec3], ro: &mut [Real]| {
+            correct(
+                1e-3,
+                &pos,
+                (&v, &v, &v),
+                (&r, &z, &z),
+                &r,
+                1000.0,
+                0.1,
+                domain,
+                vo,
+                ro,
+            )
+        };
+        let (i, q, out) = run(&domain, &mut vo, &mut ro).unwrap_err();
+        assert_eq!((i, q), (1, Quantity::Escaped));
+        assert!((out - 0.25).abs() < 1e-12);
+        // Along a periodic axis there is no outside.
+        let periodic = Domain {
+            periodic: [false, false, true],
+            ..domain
+        };
+        assert!(run(&periodic, &mut vo, &mut ro).is_ok());
     }
 }

@@ -129,6 +129,8 @@ pub struct Simulation {
     features: Features,
     grid: CellGrid,
     grid_lo: Vec3,
+    /// Where fluid may be: beyond it a particle has gone through the walls.
+    domain: integrate::Domain,
     period: Vec3,
     wrap: WrapKind,
     fluid: FluidSet,
@@ -266,6 +268,11 @@ impl Simulation {
         let grid_lo = vec3(lattice.origin);
         let grid_hi = grid_lo + vec3(lattice.dims.map(|d| d as f64 * dx));
         let grid = CellGrid::new(grid_lo, grid_hi, kernel.support(), scene.periodic);
+        let domain = integrate::Domain {
+            lo: grid_lo,
+            hi: grid_hi,
+            periodic: scene.periodic,
+        };
         let mut boundary_cells = CellList::default();
         if let Some(perm) = boundary_cells.sort(&grid, &boundary.pos) {
             let perm = perm.to_vec();
@@ -323,6 +330,7 @@ impl Simulation {
             features,
             grid,
             grid_lo,
+            domain,
             period,
             wrap,
             fluid,
@@ -393,6 +401,7 @@ impl Simulation {
             &f.mass,
             self.scene.rho0,
             self.scene.max_density_error,
+            &self.domain,
             &mut ws.vel_pred,
             &mut ws.rho_pred,
         )
@@ -745,6 +754,12 @@ impl Simulation {
             crate::error::Quantity::Density => format!(
                 "|rho/rho0 - 1| must stay below stability.max_density_error = {}",
                 self.scene.max_density_error
+            ),
+            crate::error::Quantity::Escaped => format!(
+                "fluid must stay within the domain {:?} .. {:?} m, the geometry's bounding box \
+                 with its wall layers: it went through a wall",
+                self.domain.lo.as_slice(),
+                self.domain.hi.as_slice()
             ),
             _ => "not a finite number".into(),
         };
