@@ -158,7 +158,7 @@ impl Simulation {
             Geometry::Pipe { radius, length } => {
                 Box::new(Pipe::new(*radius as f64, *length as f64))
             }
-            Geometry::Box { min, max } => Box::new(BoxCavity::new(*min, *max)),
+            Geometry::Box { min, max, .. } => Box::new(BoxCavity::new(*min, *max)),
             Geometry::Mesh { file, surface, .. } => {
                 Box::new(MeshCavity::new(&file.display().to_string(), surface)?)
             }
@@ -168,10 +168,7 @@ impl Simulation {
         let mut nodes = classify(cavity.as_ref(), &lattice, layers)?;
         let mut buffer = Vec::new();
         let mut inflow = None;
-        if let Geometry::Mesh {
-            gate: Some(gate), ..
-        } = &scene.geometry
-        {
+        if let Some(gate) = scene.geometry.gate() {
             let report = open_gate(cavity.as_ref(), &mut nodes, gate)?;
             if let Some(spec) = scene.inflow {
                 buffer = place_inflow_buffer(&lattice, &mut nodes, gate, &report, layers).nodes;

@@ -1,7 +1,9 @@
 //! `cargo xtask validate`: runs the validation suites, writes their reports and
 //! `target/xtask/validate.json`, and fails when a case misses its bound.
 
+mod drop;
 mod filling;
+mod jet;
 mod poiseuille;
 
 use crate::report;
@@ -17,7 +19,7 @@ pub struct Outcome {
     pub results: serde_json::Value,
 }
 
-const SUITES: &[&str] = &["poiseuille", "filling"];
+const SUITES: &[&str] = &["poiseuille", "filling", "drop", "jet"];
 
 pub fn main(args: &[String]) -> anyhow::Result<()> {
     let full = args.iter().any(|a| a == "--full");
@@ -34,6 +36,8 @@ pub fn main(args: &[String]) -> anyhow::Result<()> {
         let out = match s {
             "poiseuille" => poiseuille::run(full)?,
             "filling" => filling::run_suite(full)?,
+            "drop" => drop::run_suite(full)?,
+            "jet" => jet::run_suite(full)?,
             other => anyhow::bail!("unknown suite `{other}`; suites: {}", SUITES.join(", ")),
         };
         outcomes.push(out);

@@ -36,6 +36,8 @@ pub enum Geometry {
         min: [f64; 3],
         /// Upper corner, m.
         max: [f64; 3],
+        /// An inflow gate on a face, m.
+        gate: Option<sprue_mesher::Gate>,
     },
     /// A closed triangle mesh, loaded, checked and scaled to metres.
     Mesh {
@@ -46,6 +48,16 @@ pub enum Geometry {
         /// The inflow gate left open in the wall layers, m.
         gate: Option<sprue_mesher::Gate>,
     },
+}
+
+impl Geometry {
+    /// The inflow gate, if the geometry has one.
+    pub fn gate(&self) -> Option<&sprue_mesher::Gate> {
+        match self {
+            Geometry::Pipe { .. } => None,
+            Geometry::Box { gate, .. } | Geometry::Mesh { gate, .. } => gate.as_ref(),
+        }
+    }
 }
 
 /// What to write, and when.

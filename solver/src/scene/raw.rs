@@ -193,8 +193,13 @@ pub enum Axis {
 pub enum RawGeometry {
     /// A straight pipe along z, periodic in z.
     Pipe { radius: f64, length: f64 },
-    /// An axis-aligned box, m: a tank, or room around a free drop.
-    Box { min: [f64; 3], max: [f64; 3] },
+    /// An axis-aligned box, m: a tank, or room around a free drop; a gate (m) on a face
+    /// makes a nozzle.
+    Box {
+        min: [f64; 3],
+        max: [f64; 3],
+        gate: Option<RawGate>,
+    },
     /// A closed STL or OBJ surface (path relative to the scene file), in file units times `scale`.
     Mesh {
         file: String,

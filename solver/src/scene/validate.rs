@@ -135,7 +135,7 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
                 [2.0 * radius, 2.0 * radius, length],
             )
         }
-        RawGeometry::Box { min, max } => {
+        RawGeometry::Box { min, max, gate } => {
             if !(0..3).all(|a| min[a].is_finite() && max[a].is_finite() && max[a] > min[a]) {
                 return Err(ck.fail(
                     "geometry",
@@ -151,7 +151,8 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
                 ));
             }
             let extents: [Real; 3] = std::array::from_fn(|a| (max[a] - min[a]) as Real);
-            (Geometry::Box { min, max }, extents)
+            let gate = gate.map(|g| gate_in_metres(g, 1.0));
+            (Geometry::Box { min, max, gate }, extents)
         }
         RawGeometry::Mesh {
             file: mesh_file,
@@ -208,21 +209,7 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
                 ));
             }
             let s = scale as f64;
-            let gate = gate.map(|g| match g {
-                RawGate::Rectangle { min, max } => sprue_mesher::Gate::Rectangle {
-                    min: min.map(|c| c * s),
-                    max: max.map(|c| c * s),
-                },
-                RawGate::Disc {
-                    centre,
-                    normal,
-                    radius,
-                } => sprue_mesher::Gate::Disc {
-                    centre: centre.map(|c| c * s),
-                    normal,
-                    radius: radius * s,
-                },
-            });
+            let gate = gate.map(|g| gate_in_metres(g, s));
             (
                 Geometry::Mesh {
                     file: path,
@@ -290,14 +277,11 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
     let inflow = match &raw.inflow {
         None => None,
         Some(inf) => {
-            let Geometry::Mesh {
-                gate: Some(gate), ..
-            } = &geometry
-            else {
+            let Some(gate) = geometry.gate() else {
                 return Err(ck.fail(
                     "inflow",
                     "given",
-                    "an inflow needs a mesh geometry with a gate (geometry.kind = \"mesh\", geometry.gate)",
+                    "an inflow needs a geometry with a gate (geometry.gate, on a mesh or a box)",
                 ));
             };
             let area = gate.area() as Real;
@@ -353,7 +337,12 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
         ));
     }
     let c2 = c * c;
+    // The flow's smallest length: the domain's thinnest side, or a narrower gate (a jet's
+    // diameter), where the viscous stresses are largest.
     let l_min = extents.iter().cloned().fold(Real::INFINITY, Real::min);
+    let l_min = geometry
+        .gate()
+        .map_or(l_min, |g| l_min.min((g.area() as Real).sqrt()));
     let need_visc = viscosity.nu_max() * u_ref / (l_min * DELTA as Real);
     let need_force = f * l_max / DELTA as Real;
     if c2 < need_visc || c2 < need_force {
@@ -444,7 +433,7 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
         Geometry::Pipe { radius, length } => {
             std::f64::consts::PI as Real * radius * radius * length
         }
-        Geometry::Box { min, max } => (0..3).map(|a| (max[a] - min[a]) as Real).product(),
+        Geometry::Box { min, max, .. } => (0..3).map(|a| (max[a] - min[a]) as Real).product(),
     };
     let fill_interval = match raw.fill.interval {
         Some(iv) => ck.positive("fill.interval", iv, "the fill-map interval (s)")?,
@@ -601,4 +590,23 @@ fn stem(file: &str) -> String {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scene".into())
+}
+
+/// A gate of the scene file in metres (`scale` metres per file unit).
+fn gate_in_metres(g: RawGate, scale: f64) -> sprue_mesher::Gate {
+    match g {
+        RawGate::Rectangle { min, max } => sprue_mesher::Gate::Rectangle {
+            min: min.map(|c| c * scale),
+            max: max.map(|c| c * scale),
+        },
+        RawGate::Disc {
+            centre,
+            normal,
+            radius,
+        } => sprue_mesher::Gate::Disc {
+            centre: centre.map(|c| c * scale),
+            normal,
+            radius: radius * scale,
+        },
+    }
 }

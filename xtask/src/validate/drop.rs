@@ -1,0 +1,207 @@
+//! CASES.md case 3: the impacting drop, Newtonian and Cross, at D/dx = 20 and 40 (80 with
+//! `--full`).
+//!
+//! Measured at every frame: the spreading diameter W (the extent of the contact patch, the
+//! particles within 1.5 dx of the plate, plus dx) along x and along y, and the drop height H
+//! (highest particle plus dx/2), over D, against tU/D. Bounds: the Cross drop spreads wider
+//! than the Newtonian one at tU/D = 2; W along x and y within 3 %; no particle below the
+//! plate. The change of W/D from one resolution to the next is reported (convergence).
+
+#![allow(clippy::unnecessary_cast)] // Real -> f64 casts matter with the f32 feature.
+
+use super::Outcome;
+use crate::plot::{xy, Series};
+use crate::report;
+use sprue::run::{run, Progress, RunOptions};
+use sprue::{Scene, Simulation};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+const OUT: &str = "target/validation/drop";
+const D: f64 = 0.02;
+const U: f64 = 1.0;
+
+/// One frame's measures: tU/D, W_x/D, W_y/D, H/D, lowest z (m).
+type Sample = (f64, f64, f64, f64, f64);
+
+fn measure(sim: &Simulation, dx: f64) -> Sample {
+    let f = sim.fluid();
+    let mut lo = [f64::MAX; 2];
+    let mut hi = [f64::MIN; 2];
+    let (mut top, mut bottom) = (f64::MIN, f64::MAX);
+    for p in &f.pos {
+        let (x, y, z) = (p.x as f64, p.y as f64, p.z as f64);
+        top = top.max(z);
+        bottom = bottom.min(z);
+        if z < 1.5 * dx {
+            lo = [lo[0].min(x), lo[1].min(y)];
+            hi = [hi[0].max(x), hi[1].max(y)];
+        }
+    }
+    let w = |a: usize| {
+        if hi[a] >= lo[a] {
+            hi[a] - lo[a] + dx
+        } else {
+            0.0
+        }
+    };
+    (
+        sim.time() as f64 * U / D,
+        w(0) / D,
+        w(1) / D,
+        (top + 0.5 * dx) / D,
+        bottom,
+    )
+}
+
+pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
+    let mut md = String::from("# Impacting drop (CASES.md case 3)\n\n");
+    let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
+    let resolutions: &[u32] = if full { &[20, 40, 80] } else { &[20, 40] };
+    let variants = [
+        ("Newtonian", "molds/drop.json"),
+        ("Cross", "molds/drop_cross.json"),
+    ];
+    let mut curves: Vec<(String, u32, Vec<Sample>)> = Vec::new();
+    let mut checks = Vec::new();
+    let mut results = Vec::new();
+    let _ = writeln!(
+        md,
+        "| fluid | D/dx | particles | steps | wall time (s) | ns/particle/step | W_x/D at tU/D = 2 | W_y/D | H/D | lowest z (m) |\n|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for &res in resolutions {
+        for (label, file) in variants {
+            let dx = D / res as f64;
+            let scene = Scene::load(Path::new(file), &[format!("dx={dx:e}")])?;
+            let out = PathBuf::from(OUT).join(format!("{}_{res}", label.to_lowercase()));
+            let mut samples = Vec::new();
+            let opts = RunOptions {
+                out_dir: Some(out.clone()),
+                progress: Progress::Auto,
+            };
+            let summary = run(scene, &opts, |sim| samples.push(measure(sim, dx)))?;
+            let last = *samples.last().expect("frames");
+            let lowest = samples.iter().map(|s| s.4).fold(f64::MAX, f64::min);
+            let _ = writeln!(
+                md,
+                "| {label} | {res} | {} | {} | {:.0} | {:.0} | {:.3} | {:.3} | {:.3} | {:.2e} |",
+                summary.particles.fluid,
+                summary.steps,
+                summary.wall_time_s,
+                summary.ns_per_particle_step,
+                last.1,
+                last.2,
+                last.3,
+                lowest
+            );
+            checks.push((
+                format!("{label} at D/dx = {res}: W along x and y within 3 % at tU/D = 2 ({:.3} and {:.3})", last.1, last.2),
+                (last.1 - last.2).abs() <= 0.03 * last.1.max(last.2),
+            ));
+            checks.push((
+                format!("{label} at D/dx = {res}: no particle below the plate (lowest z {lowest:.2e} m)"),
+                lowest > 0.0,
+            ));
+            println!("metric drop fluid={label} res={res} W_x={:.4} W_y={:.4} H={:.4} lowest={lowest:.3e} wall_s={:.1}", last.1, last.2, last.3, summary.wall_time_s);
+            results.push(serde_json::json!({
+                "fluid": label, "d_over_dx": res, "particles": summary.particles.fluid,
+                "steps": summary.steps, "wall_time_s": summary.wall_time_s,
+                "ns_per_particle_step": summary.ns_per_particle_step,
+                "samples": samples.iter().map(|s| [s.0, s.1, s.2, s.3]).collect::<Vec<_>>(),
+            }));
+            curves.push((label.to_string(), res, samples));
+        }
+        let w = |l: &str| {
+            curves
+                .iter()
+                .find(|c| c.0 == l && c.1 == res)
+                .and_then(|c| c.2.last())
+                .map_or(0.0, |s| s.1)
+        };
+        checks.push((
+            format!(
+                "D/dx = {res}: the Cross drop spreads wider than the Newtonian one at tU/D = 2 (W_x/D {:.3} against {:.3})",
+                w("Cross"),
+                w("Newtonian")
+            ),
+            w("Cross") > w("Newtonian"),
+        ));
+    }
+    // Convergence: largest change of W_x/D over the common frames between resolutions.
+    let _ = writeln!(md, "\n## Convergence\n");
+    for (label, _) in variants {
+        let mine: Vec<&(String, u32, Vec<Sample>)> =
+            curves.iter().filter(|c| c.0 == label).collect();
+        for pair in mine.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            let dw =
+                a.2.iter()
+                    .zip(&b.2)
+                    .map(|(p, q)| (p.1 - q.1).abs())
+                    .fold(0.0, f64::max);
+            let dh =
+                a.2.iter()
+                    .zip(&b.2)
+                    .map(|(p, q)| (p.3 - q.3).abs())
+                    .fold(0.0, f64::max);
+            let _ = writeln!(
+                md,
+                "- {label}: D/dx {} -> {}: largest change of W_x/D {dw:.3}, of H/D {dh:.3} (over {} frames)",
+                a.1,
+                b.1,
+                a.2.len().min(b.2.len())
+            );
+        }
+    }
+    // Plots.
+    let mut w_series = Vec::new();
+    let mut h_series = Vec::new();
+    for (i, (label, res, s)) in curves.iter().enumerate() {
+        w_series.push(Series {
+            label: format!("{label} D/dx = {res}, W_x"),
+            points: s.iter().map(|p| (p.0, p.1)).collect(),
+            markers: false,
+            colour: i,
+        });
+        w_series.push(Series {
+            label: format!("{label} D/dx = {res}, W_y"),
+            points: s.iter().map(|p| (p.0, p.2)).collect(),
+            markers: true,
+            colour: i,
+        });
+        h_series.push(Series {
+            label: format!("{label} D/dx = {res}"),
+            points: s.iter().map(|p| (p.0, p.3)).collect(),
+            markers: false,
+            colour: i,
+        });
+    }
+    xy(
+        &PathBuf::from(OUT).join("spreading.svg"),
+        "spreading diameter W/D (lines: along x, markers: along y)",
+        ("t U / D", "W / D"),
+        &w_series,
+        false,
+    )?;
+    xy(
+        &PathBuf::from(OUT).join("height.svg"),
+        "drop height H/D",
+        ("t U / D", "H / D"),
+        &h_series,
+        false,
+    )?;
+    let _ = writeln!(
+        md,
+        "\n![spreading](spreading.svg)\n\n![height](height.svg)\n\nFrames (ParaView): `{OUT}/<fluid>_<D/dx>/particles.pvd`.\n\n## Bound checks\n"
+    );
+    for (w, ok) in &checks {
+        let _ = writeln!(md, "- **{}** {w}", if *ok { "pass" } else { "FAIL" });
+    }
+    report::write(&PathBuf::from(OUT).join("report.md"), &md)?;
+    println!("{md}");
+    Ok(Outcome {
+        suite: "drop",
+        checks,
+        results: serde_json::json!(results),
+    })
+}

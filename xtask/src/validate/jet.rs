@@ -1,0 +1,138 @@
+//! CASES.md case 4: jet buckling. A round jet (D = 10 mm, U = 0.5 m/s) falls H = 8 D onto a
+//! plate; Cruickshank (1988): it buckles for Re = U D / nu < 1.2 and H/D > 7.2.
+//!
+//! Buckling measure (CASES.md): cut the falling jet into horizontal slices D/2 thick between
+//! 1.5 D above the plate and 1 D below the nozzle; in each slice take the horizontal offset of
+//! the fluid's centroid from the nozzle axis; the measure is the largest offset over D. A
+//! straight jet stays near 0; buckling when it exceeds 0.5. Bounds: Re = 0.25 buckles, Re = 2
+//! does not. The Cross jet (nu0 as the Re = 0.25 one) is reported against it.
+
+#![allow(clippy::unnecessary_cast)] // Real -> f64 casts matter with the f32 feature.
+
+use super::Outcome;
+use crate::plot::{xy, Series};
+use crate::report;
+use sprue::particles::kind;
+use sprue::run::{run, Progress, RunOptions};
+use sprue::{Scene, Simulation};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+const OUT: &str = "target/validation/jet";
+const D: f64 = 0.01;
+const H: f64 = 0.08;
+
+/// The buckling measure of the current state.
+pub fn buckling_measure(sim: &Simulation) -> f64 {
+    let f = sim.fluid();
+    let (z0, z1) = (1.5 * D, H - D);
+    let n = ((z1 - z0) / (0.5 * D)).round() as usize;
+    let mut sums = vec![(0.0f64, 0.0f64, 0usize); n];
+    for (p, &k) in f.pos.iter().zip(&f.kind) {
+        let z = p.z as f64;
+        if k != kind::FLUID || z < z0 || z >= z1 {
+            continue;
+        }
+        let s = (((z - z0) / (0.5 * D)) as usize).min(n - 1);
+        sums[s].0 += p.x as f64;
+        sums[s].1 += p.y as f64;
+        sums[s].2 += 1;
+    }
+    sums.iter()
+        .filter(|s| s.2 > 0)
+        .map(|s| (s.0 / s.2 as f64).hypot(s.1 / s.2 as f64))
+        .fold(0.0, f64::max)
+        / D
+}
+
+pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
+    let mut md = String::from("# Jet buckling (CASES.md case 4)\n\n");
+    let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
+    let cases = [
+        ("Newtonian Re = 0.25", "molds/jet_buckling.json"),
+        ("Newtonian Re = 2", "molds/jet_buckling_re2.json"),
+        ("Cross (nu0 as Re = 0.25)", "molds/jet_buckling_cross.json"),
+    ];
+    let _ = writeln!(
+        md,
+        "| jet | particles | steps | wall time (s) | largest measure | onset (measure > 0.5), s |\n|---|---|---|---|---|---|"
+    );
+    let mut series = Vec::new();
+    let mut found = Vec::new();
+    let mut results = Vec::new();
+    for (i, (label, file)) in cases.iter().enumerate() {
+        let scene = Scene::load(Path::new(file), &[])?;
+        let out = PathBuf::from(OUT).join(Path::new(file).file_stem().unwrap());
+        let mut samples: Vec<(f64, f64)> = Vec::new();
+        let opts = RunOptions {
+            out_dir: Some(out),
+            progress: Progress::Auto,
+        };
+        let summary = run(scene, &opts, |sim| {
+            samples.push((sim.time() as f64, buckling_measure(sim)))
+        })?;
+        let largest = samples.iter().map(|s| s.1).fold(0.0, f64::max);
+        let onset = samples.iter().find(|s| s.1 > 0.5).map(|s| s.0);
+        let _ = writeln!(
+            md,
+            "| {label} | {} | {} | {:.0} | {largest:.3} | {} |",
+            summary.particles.fluid,
+            summary.steps,
+            summary.wall_time_s,
+            onset.map_or("none".into(), |t| format!("{t:.3}"))
+        );
+        println!(
+            "metric jet case={label:?} largest={largest:.4} onset={onset:?} wall_s={:.1}",
+            summary.wall_time_s
+        );
+        results.push(serde_json::json!({"jet": label, "largest_measure": largest, "onset_s": onset, "samples": samples, "wall_time_s": summary.wall_time_s, "steps": summary.steps}));
+        series.push(Series {
+            label: label.to_string(),
+            points: samples.clone(),
+            markers: false,
+            colour: i,
+        });
+        found.push((largest, onset));
+    }
+    xy(
+        &PathBuf::from(OUT).join("buckling.svg"),
+        "buckling measure: largest centroid offset of a slice over D",
+        ("t (s)", "offset / D"),
+        &series,
+        false,
+    )?;
+    let checks = vec![
+        (
+            format!(
+                "Re = 0.25 buckles (largest measure {:.3} > 0.5)",
+                found[0].0
+            ),
+            found[0].0 > 0.5,
+        ),
+        (
+            format!(
+                "Re = 2 does not buckle (largest measure {:.3} <= 0.5)",
+                found[1].0
+            ),
+            found[1].0 <= 0.5,
+        ),
+    ];
+    let _ = writeln!(
+        md,
+        "\n![buckling](buckling.svg)\n\nCross against the Newtonian nu0 jet: largest measure {:.3} against {:.3}, onset {} against {}. Frames (ParaView): `{OUT}/<scene>/particles.pvd`.\n\n## Bound checks\n",
+        found[2].0,
+        found[0].0,
+        found[2].1.map_or("none".into(), |t| format!("{t:.3} s")),
+        found[0].1.map_or("none".into(), |t| format!("{t:.3} s")),
+    );
+    for (w, ok) in &checks {
+        let _ = writeln!(md, "- **{}** {w}", if *ok { "pass" } else { "FAIL" });
+    }
+    report::write(&PathBuf::from(OUT).join("report.md"), &md)?;
+    println!("{md}");
+    Ok(Outcome {
+        suite: "jet",
+        checks,
+        results: serde_json::json!(results),
+    })
+}
