@@ -164,9 +164,11 @@ pub fn main() -> anyhow::Result<()> {
                     out.display()
                 );
                 if let Some(f) = &s.fill {
-                    let state = f.fill_time_s.map_or("short shot".to_string(), |t| {
-                        format!("filled at t = {t:.4} s")
-                    });
+                    let state = match (f.fill_time_s, f.short_shot) {
+                        (Some(t), _) => format!("filled at t = {t:.4} s"),
+                        (None, true) => "short shot".to_string(),
+                        (None, false) => "not full at t_end".to_string(),
+                    };
                     println!(
                         "filling: {state} (V/Q = {:.4} s), fill fraction {:.2} %; pictures {d}/fill_time.svg and {d}/fill_history.svg, fill-time map {d}/fill_time.vtu",
                         f.expected_fill_time_s,

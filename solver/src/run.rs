@@ -141,7 +141,8 @@ fn fill_summary(sim: &Simulation, f: &FillMap) -> FillSummary {
     FillSummary {
         fill_time_s: f.filled_at().map(|t| t as f64),
         expected_fill_time_s: expected,
-        short_shot: f.filled_at().is_none(),
+        // A short shot is a run meant to fill that stopped short; a run to t_end just ends.
+        short_shot: f.filled_at().is_none() && scene.until == Until::Filled,
         fill_fraction: f.fraction() as f64,
         unfilled_fraction: 1.0 - f.fraction() as f64,
         largest_unfilled_centre: unfilled.map(|(c, _)| [c.x as f64, c.y as f64, c.z as f64]),

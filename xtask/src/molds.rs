@@ -1,4 +1,5 @@
-//! `cargo xtask molds`: writes the benchmark molds of CASES.md (cases 5 and 6) as STL and OBJ.
+//! `cargo xtask molds`: writes the benchmark molds of CASES.md (cases 5 and 6) as STL and OBJ,
+//! and the dam-break tank with its pillar (case 7) as STL.
 //!
 //! Both cavities are 2D outlines (mm) extruded over z in [0, 2] mm: side walls from the outline's
 //! edges, top and bottom by ear clipping on the outline's own vertices, so the surface is
@@ -60,6 +61,7 @@ pub fn main(_args: &[String]) -> anyhow::Result<()> {
         let volume = polygon_area(m.outline) * THICKNESS;
         write_stl(
             &Path::new("molds").join(format!("{}.stl", m.name)),
+            "mm",
             &verts,
             &tris,
         )?;
@@ -76,7 +78,72 @@ pub fn main(_args: &[String]) -> anyhow::Result<()> {
             m.gate
         );
     }
+    let (verts, tris) = dam_break_tank();
+    write_stl(Path::new("molds/dam_break.stl"), "m", &verts, &tris)?;
+    println!(
+        "molds/dam_break.stl: {} triangles, tank {DAM_TANK:?} m closed at z = {DAM_HEIGHT} m, pillar {DAM_PILLAR:?} m",
+        tris.len()
+    );
     Ok(())
+}
+
+/// CASES.md case 7 (metres): the tank of DualSPHysics' 01_DamBreak, x 0..1.6, y 0..0.67.
+const DAM_TANK: [f64; 4] = [0.0, 1.6, 0.0, 0.67];
+/// The square pillar, x 0.9..1.02, y 0.24..0.36, standing on the floor.
+const DAM_PILLAR: [f64; 4] = [0.9, 1.02, 0.24, 0.36];
+/// The tank is closed by a lid at the pillar's height, 0.45 m, rather than open at 0.4 m: the
+/// pillar then runs from floor to lid (a tunnel through the cavity), so the surface is closed
+/// without faces touching.
+const DAM_HEIGHT: f64 = 0.45;
+
+/// The dam-break tank: a box with a square tunnel (the pillar) from floor to lid; 32 triangles,
+/// each oriented with its normal out of the water.
+fn dam_break_tank() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    let [x0, x1, y0, y1] = DAM_TANK;
+    let [px0, px1, py0, py1] = DAM_PILLAR;
+    let ring = |r: [f64; 4]| [[r[0], r[2]], [r[1], r[2]], [r[1], r[3]], [r[0], r[3]]];
+    let (outer, inner) = (ring([x0, x1, y0, y1]), ring([px0, px1, py0, py1]));
+    let mut v: Vec<[f64; 3]> = Vec::new();
+    for z in [0.0, DAM_HEIGHT] {
+        for p in outer.iter().chain(&inner) {
+            v.push([p[0], p[1], z]);
+        }
+    }
+    // Vertex index: ring (0 outer, 1 inner), corner, level (0 floor, 1 lid).
+    let at = |ring: u32, c: usize, level: u32| level * 8 + ring * 4 + (c % 4) as u32;
+    let mut tris = Vec::new();
+    let mut quad = |q: [u32; 4], out: [f64; 3], v: &[[f64; 3]]| {
+        for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+            let (a, b, c) = (v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]);
+            let e1: [f64; 3] = std::array::from_fn(|k| b[k] - a[k]);
+            let e2: [f64; 3] = std::array::from_fn(|k| c[k] - a[k]);
+            let n = [
+                e1[1] * e2[2] - e1[2] * e2[1],
+                e1[2] * e2[0] - e1[0] * e2[2],
+                e1[0] * e2[1] - e1[1] * e2[0],
+            ];
+            let d = n[0] * out[0] + n[1] * out[1] + n[2] * out[2];
+            tris.push(if d >= 0.0 { t } else { [t[0], t[2], t[1]] });
+        }
+    };
+    // Outward directions of the outer walls (sides c -> c + 1 of the ring: -y, +x, +y, -x); the
+    // pillar's walls face the other way (into the pillar, out of the water).
+    let side = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]];
+    for c in 0..4 {
+        let o = side[c];
+        quad([at(0, c, 0), at(0, c + 1, 0), at(0, c + 1, 1), at(0, c, 1)], o, &v);
+        let i = o.map(|x: f64| -x);
+        quad([at(1, c, 0), at(1, c + 1, 0), at(1, c + 1, 1), at(1, c, 1)], i, &v);
+        // Floor and lid: the trapezoid between outer side c and pillar side c.
+        for (level, n) in [(0, [0.0, 0.0, -1.0]), (1, [0.0, 0.0, 1.0])] {
+            quad(
+                [at(0, c, level), at(0, c + 1, level), at(1, c + 1, level), at(1, c, level)],
+                n,
+                &v,
+            );
+        }
+    }
+    (v, tris)
 }
 
 /// Twice the signed area of a polygon (positive counter-clockwise), halved.
@@ -147,10 +214,11 @@ fn extrude(outline: &[[f64; 2]], h: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
     (verts, tris)
 }
 
-fn write_stl(path: &Path, v: &[[f64; 3]], tris: &[[u32; 3]]) -> anyhow::Result<()> {
+fn write_stl(path: &Path, units: &str, v: &[[f64; 3]], tris: &[[u32; 3]]) -> anyhow::Result<()> {
     let mut out = Vec::with_capacity(84 + 50 * tris.len());
     let mut header = [b' '; 80];
-    let text = b"sprue mold, mm, written by cargo xtask molds";
+    let text = format!("sprue mold, {units}, written by cargo xtask molds");
+    let text = text.as_bytes();
     header[..text.len()].copy_from_slice(text);
     out.extend_from_slice(&header);
     out.extend_from_slice(&(tris.len() as u32).to_le_bytes());
