@@ -128,16 +128,34 @@ fn dam_break_tank() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
     };
     // Outward directions of the outer walls (sides c -> c + 1 of the ring: -y, +x, +y, -x); the
     // pillar's walls face the other way (into the pillar, out of the water).
-    let side = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]];
+    let side = [
+        [0.0, -1.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [-1.0, 0.0, 0.0],
+    ];
     for c in 0..4 {
         let o = side[c];
-        quad([at(0, c, 0), at(0, c + 1, 0), at(0, c + 1, 1), at(0, c, 1)], o, &v);
+        quad(
+            [at(0, c, 0), at(0, c + 1, 0), at(0, c + 1, 1), at(0, c, 1)],
+            o,
+            &v,
+        );
         let i = o.map(|x: f64| -x);
-        quad([at(1, c, 0), at(1, c + 1, 0), at(1, c + 1, 1), at(1, c, 1)], i, &v);
+        quad(
+            [at(1, c, 0), at(1, c + 1, 0), at(1, c + 1, 1), at(1, c, 1)],
+            i,
+            &v,
+        );
         // Floor and lid: the trapezoid between outer side c and pillar side c.
         for (level, n) in [(0, [0.0, 0.0, -1.0]), (1, [0.0, 0.0, 1.0])] {
             quad(
-                [at(0, c, level), at(0, c + 1, level), at(1, c + 1, level), at(1, c, level)],
+                [
+                    at(0, c, level),
+                    at(0, c + 1, level),
+                    at(1, c + 1, level),
+                    at(1, c, level),
+                ],
                 n,
                 &v,
             );

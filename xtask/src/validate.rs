@@ -1,6 +1,7 @@
 //! `cargo xtask validate`: runs the validation suites, writes their reports and
 //! `target/xtask/validate.json`, and fails when a case misses its bound.
 
+mod dambreak;
 mod drop;
 mod filling;
 mod jet;
@@ -19,7 +20,7 @@ pub struct Outcome {
     pub results: serde_json::Value,
 }
 
-const SUITES: &[&str] = &["poiseuille", "filling", "drop", "jet"];
+const SUITES: &[&str] = &["poiseuille", "filling", "drop", "jet", "dambreak"];
 
 pub fn main(args: &[String]) -> anyhow::Result<()> {
     let full = args.iter().any(|a| a == "--full");
@@ -38,6 +39,7 @@ pub fn main(args: &[String]) -> anyhow::Result<()> {
             "filling" => filling::run_suite(full)?,
             "drop" => drop::run_suite(full)?,
             "jet" => jet::run_suite(full)?,
+            "dambreak" => dambreak::run_suite(full)?,
             other => anyhow::bail!("unknown suite `{other}`; suites: {}", SUITES.join(", ")),
         };
         outcomes.push(out);

@@ -1,0 +1,107 @@
+//! CASES.md case 7: the dam break with a pillar, DualSPHysics' 01_DamBreak, at dx = 0.017 m
+//! (0.0085 m, the peer's 128,000 fluid particles, with `--full`).
+//!
+//! Reported: the water front along the floor (the largest x of the water within 2 dx of the
+//! floor) against time until it reaches the pillar at x = 0.9 m, and the cost: wall time to
+//! t = 1.6 s, ns per particle per step, ns per neighbour interaction. No bound: this case is a
+//! peer comparison (the peer's figures are in issue 6).
+
+#![allow(clippy::unnecessary_cast)] // Real -> f64 casts matter with the f32 feature.
+
+use super::Outcome;
+use crate::plot::{xy, Series};
+use crate::report;
+use sprue::run::{run, Progress, RunOptions};
+use sprue::Scene;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+const OUT: &str = "target/validation/dambreak";
+
+pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
+    let mut md = String::from("# Dam break with a pillar (CASES.md case 7)\n\n");
+    let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
+    let dxs: &[f64] = if full { &[0.017, 0.0085] } else { &[0.017] };
+    let _ = writeln!(
+        md,
+        "| dx (m) | fluid particles | boundary particles | steps | wall time (s) | ns/particle/step | neighbours | ns per neighbour | front reaches the pillar at (s) |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    let mut series = Vec::new();
+    let mut results = Vec::new();
+    let mut checks = Vec::new();
+    for (i, &dx) in dxs.iter().enumerate() {
+        let scene = Scene::load(
+            Path::new("molds/dam_break.json"),
+            &[format!("dx={dx:e}"), "output.interval=0.02".into()],
+        )?;
+        let out = PathBuf::from(OUT).join(format!("dx_{}", (dx * 1e4).round() as u32));
+        let mut front: Vec<(f64, f64)> = Vec::new();
+        let opts = RunOptions {
+            out_dir: Some(out),
+            progress: Progress::Auto,
+        };
+        let summary = run(scene, &opts, |sim| {
+            let x = sim
+                .fluid()
+                .pos
+                .iter()
+                .filter(|p| (p.z as f64) < 2.0 * dx)
+                .map(|p| p.x as f64)
+                .fold(0.0, f64::max);
+            front.push((sim.time() as f64, x));
+        })?;
+        let reach = front.iter().find(|f| f.1 >= 0.9 - 0.5 * dx).map(|f| f.0);
+        let per_pair = summary.ns_per_particle_step / summary.mean_neighbours.max(1.0);
+        let _ = writeln!(
+            md,
+            "| {dx} | {} | {} | {} | {:.0} | {:.0} | {:.1} | {per_pair:.1} | {} |",
+            summary.particles.fluid,
+            summary.particles.wall + summary.particles.dummy,
+            summary.steps,
+            summary.wall_time_s,
+            summary.ns_per_particle_step,
+            summary.mean_neighbours,
+            reach.map_or("never".into(), |t| format!("{t:.2}"))
+        );
+        println!(
+            "metric dambreak dx={dx} wall_s={:.1} ns_per_particle_step={:.0} reach={reach:?}",
+            summary.wall_time_s, summary.ns_per_particle_step
+        );
+        checks.push((
+            format!("dx = {dx}: the run reaches t = 1.6 s and the front reaches the pillar"),
+            summary.t_reached >= 1.6 - 1e-9 && reach.is_some(),
+        ));
+        series.push(Series {
+            label: format!("dx = {dx} m"),
+            points: front
+                .iter()
+                .copied()
+                .take_while(|f| f.1 < 0.9 + dx)
+                .collect(),
+            markers: true,
+            colour: i,
+        });
+        results.push(serde_json::json!({"dx": dx, "front": front, "wall_time_s": summary.wall_time_s, "steps": summary.steps, "ns_per_particle_step": summary.ns_per_particle_step, "mean_neighbours": summary.mean_neighbours, "fluid": summary.particles.fluid}));
+    }
+    xy(
+        &PathBuf::from(OUT).join("front.svg"),
+        "water front along the floor until the pillar (x = 0.9 m)",
+        ("t (s)", "front x (m)"),
+        &series,
+        false,
+    )?;
+    let _ = writeln!(
+        md,
+        "\n![front](front.svg)\n\nns per particle per step counts fluid particles, the whole step (neighbour search, every pass, integration). Frames (ParaView): `{OUT}/dx_*/particles.pvd`.\n\n## Checks\n"
+    );
+    for (w, ok) in &checks {
+        let _ = writeln!(md, "- **{}** {w}", if *ok { "pass" } else { "FAIL" });
+    }
+    report::write(&PathBuf::from(OUT).join("report.md"), &md)?;
+    println!("{md}");
+    Ok(Outcome {
+        suite: "dambreak",
+        checks,
+        results: serde_json::json!(results),
+    })
+}
