@@ -28,7 +28,7 @@ fn dam_break_surge_runs_along_the_floor_inside_the_tank() {
     while sim.time() < 0.15 {
         sim.step(sprue::math::Real::MAX)
             .unwrap_or_else(|e| panic!("{e}"));
-        if sim.steps() % 200 == 0 {
+        if sim.steps().is_multiple_of(200) {
             samples.push((sim.time() as f64, front(&sim)));
         }
     }

@@ -134,8 +134,7 @@ fn dam_break_tank() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
         [0.0, 1.0, 0.0],
         [-1.0, 0.0, 0.0],
     ];
-    for c in 0..4 {
-        let o = side[c];
+    for (c, &o) in side.iter().enumerate() {
         quad(
             [at(0, c, 0), at(0, c + 1, 0), at(0, c + 1, 1), at(0, c, 1)],
             o,
