@@ -25,8 +25,11 @@ pub struct Features {
     pub shear_in_step: bool,
     /// The stress form is used: extra stress per particle, extrapolated to walls.
     pub stress: bool,
-    /// Artificial stress against the tensile instability (needs the extra stress too).
+    /// Artificial stress against the tensile instability.
     pub artificial_stress: bool,
+    /// The extra stress tau is computed each step (the stress form, or the full-stress
+    /// artificial stress).
+    pub extra_stress: bool,
     /// The scene has boundary particles.
     pub walls: bool,
 }
@@ -88,7 +91,7 @@ impl Workspace {
         self.p.push(0.0);
         self.mu.push(0.0);
         self.gdot.push(0.0);
-        if feat.stress || feat.artificial_stress {
+        if feat.extra_stress {
             self.tau.push(Mat3::zeros());
         }
         if feat.artificial_stress {
@@ -282,10 +285,13 @@ impl Simulation {
         };
         let stress = scene.viscous_form == ViscousForm::Stress;
         let art = scene.artificial_stress.is_some();
+        // The full-stress artificial stress needs the extra stress every step.
+        let art_tau = scene.artificial_stress.is_some_and(|a| !a.from_pressure);
         let features = Features {
-            shear_in_step: stress || art || scene.viscosity.is_shear_dependent(),
+            shear_in_step: stress || art_tau || scene.viscosity.is_shear_dependent(),
             stress,
             artificial_stress: art,
+            extra_stress: stress || art_tau,
             walls: !boundary.is_empty(),
         };
         let nb = boundary.len();
@@ -300,7 +306,7 @@ impl Simulation {
             p: vec![0.0; n],
             mu: vec![0.0; n],
             gdot: vec![0.0; n],
-            tau: if stress || art {
+            tau: if stress || art_tau {
                 vec![Mat3::zeros(); n]
             } else {
                 Vec::new()
@@ -665,7 +671,7 @@ impl Simulation {
             velocity_gradient::compute(&ctx, &fluid, &wall, &scene.viscosity, out);
         }
         if let Some(a) = scene.artificial_stress {
-            passes::artificial_stress::compute(a.eps, &ws.p, &ws.tau, &ws.rho_pred, &mut ws.art);
+            passes::artificial_stress::compute(&a, &ws.p, &ws.tau, &ws.rho_pred, &mut ws.art);
         }
         if feat.stress && feat.walls {
             boundary::extrapolate_stress(

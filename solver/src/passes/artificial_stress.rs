@@ -8,6 +8,17 @@
 //! full stress `sigma_a = -p_a I + tau_a`. Diagonalise `sigma_a`; for each principal value
 //! `s_i > 0` take `R_i = -eps s_i / rho_a^2`, else 0; rotate back. `f^n` (n = 4) makes it act
 //! only at close range, where the pairing starts. Boundary particles carry no artificial stress.
+//!
+//! `from_pressure` builds `R_a` from the pressure alone (Monaghan 2000's fluid form: tension
+//! only where p < 0, `R_a = eps p_a / rho_a^2 I`), and needs no velocity gradient. With the
+//! full stress a viscous fluid in shear always has a tensile principal direction, so `R` acts
+//! in every sheared flow.
+//!
+//! Caution, measured: `R` acts only in tension and pushes particles apart along the direction
+//! they separate in, so it can feed energy into the flow where little viscosity damps it. A
+//! nearly inviscid stretching sphere (nu = 1e-6, eps = 0.3) blew up by t = 0.21 s, and the
+//! Cross drop (CASES.md case 3) at D/dx = 20 stops at 16 ms with either form, while it runs
+//! without artificial stress.
 
 use crate::math::{Mat3, Real};
 use rayon::prelude::*;
@@ -19,6 +30,8 @@ pub struct ArtificialStress {
     pub eps: Real,
     /// Exponent n of `f_ab = W(r) / W(dx)`.
     pub n: i32,
+    /// Build `R` from the pressure alone rather than the full stress.
+    pub from_pressure: bool,
 }
 
 /// The artificial stress `R_a` of one particle from its pressure, extra stress and density.
@@ -36,12 +49,19 @@ pub fn of_particle(eps: Real, p: Real, tau: &Mat3, rho: Real) -> Mat3 {
     eig.eigenvectors * Mat3::from_diagonal(&diag) * eig.eigenvectors.transpose()
 }
 
-/// Writes `R_a` of every fluid particle into `out`.
-pub fn compute(eps: Real, p: &[Real], tau: &[Mat3], rho: &[Real], out: &mut [Mat3]) {
+/// Writes `R_a` of every fluid particle into `out` (`tau` is unused, and may be empty, with
+/// `from_pressure`).
+pub fn compute(a: &ArtificialStress, p: &[Real], tau: &[Mat3], rho: &[Real], out: &mut [Mat3]) {
     out.par_iter_mut()
         .enumerate()
         .with_min_len(1024)
-        .for_each(|(a, r)| *r = of_particle(eps, p[a], &tau[a], rho[a]));
+        .for_each(|(i, r)| {
+            *r = if a.from_pressure {
+                Mat3::identity() * (a.eps * p[i].min(0.0) / (rho[i] * rho[i]))
+            } else {
+                of_particle(a.eps, p[i], &tau[i], rho[i])
+            }
+        });
 }
 
 #[cfg(test)]
@@ -71,5 +91,19 @@ mod tests {
         let r = of_particle(0.2, 0.0, &tau, rho);
         assert!((r[(0, 0)] + 0.2 * 10.0 / (rho * rho)).abs() < 1e-15);
         assert!(r[(1, 1)].abs() < 1e-15 && r[(2, 2)].abs() < 1e-15);
+    }
+
+    #[test]
+    fn pressure_form_acts_only_in_tension() {
+        let a = ArtificialStress {
+            eps: 0.3,
+            n: 4,
+            from_pressure: true,
+        };
+        let (p, rho) = (vec![-50.0, 50.0], vec![1000.0, 1000.0]);
+        let mut out = vec![Mat3::zeros(); 2];
+        compute(&a, &p, &[], &rho, &mut out);
+        assert_eq!(out[0], Mat3::identity() * (0.3 * -50.0 / 1e6));
+        assert_eq!(out[1], Mat3::zeros());
     }
 }

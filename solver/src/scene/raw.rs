@@ -66,6 +66,19 @@ pub struct RawArtificialStress {
     pub eps: f64,
     #[serde(default = "n_default")]
     pub n: f64,
+    #[serde(default)]
+    pub from: ArtificialStressFrom,
+}
+
+/// Which stress the artificial stress is built from.
+#[derive(Debug, Deserialize, Default, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ArtificialStressFrom {
+    /// The full stress -p I + tau (METHOD.md, Gray et al. 2001).
+    #[default]
+    Full,
+    /// The pressure alone (Monaghan 2000's fluid form).
+    Pressure,
 }
 
 fn eps_default() -> f64 {

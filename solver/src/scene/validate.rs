@@ -474,6 +474,7 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
             Some(crate::passes::artificial_stress::ArtificialStress {
                 eps: a.eps as Real,
                 n: a.n as i32,
+                from_pressure: a.from == super::raw::ArtificialStressFrom::Pressure,
             })
         }
     };
