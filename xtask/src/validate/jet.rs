@@ -25,6 +25,8 @@ const H: f64 = 0.08;
 /// The buckling measure of the current state.
 pub fn buckling_measure(sim: &Simulation) -> f64 {
     let f = sim.fluid();
+    let (axis, _) = sim.gate().expect("a jet scene has a nozzle gate");
+    let (ax, ay) = (axis.x as f64, axis.y as f64);
     let (z0, z1) = (1.5 * D, H - D);
     let n = ((z1 - z0) / (0.5 * D)).round() as usize;
     let mut sums = vec![(0.0f64, 0.0f64, 0usize); n];
@@ -40,7 +42,7 @@ pub fn buckling_measure(sim: &Simulation) -> f64 {
     }
     sums.iter()
         .filter(|s| s.2 > 0)
-        .map(|s| (s.0 / s.2 as f64).hypot(s.1 / s.2 as f64))
+        .map(|s| (s.0 / s.2 as f64 - ax).hypot(s.1 / s.2 as f64 - ay))
         .fold(0.0, f64::max)
         / D
 }
