@@ -34,13 +34,7 @@ fn thin_plate_inflow_mass_balance_no_leak_and_monotone_fill_times() {
     };
     let summary = run(sc, &opts, |sim| {
         let f = sim.fluid();
-        let cavity_mass: f64 = f
-            .mass
-            .iter()
-            .zip(&f.kind)
-            .filter(|(_, &k)| k == kind::FLUID)
-            .map(|(&m, _)| m as f64)
-            .sum();
+        let cavity_mass = sim.melt_mass();
         let leaked = f
             .pos
             .iter()

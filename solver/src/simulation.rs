@@ -879,6 +879,17 @@ impl Simulation {
         &self.cavity_nodes
     }
 
+    /// Mass of the melt in the cavity (fluid particles, without the inflow buffer), kg.
+    pub fn melt_mass(&self) -> f64 {
+        let f = &self.fluid;
+        f.mass
+            .iter()
+            .zip(&f.kind)
+            .filter(|(_, &k)| k == kind::FLUID)
+            .map(|(&m, _)| m as f64)
+            .sum()
+    }
+
     /// Inflow buffer particles released into the cavity so far.
     pub fn released(&self) -> u64 {
         self.inflow.as_ref().map_or(0, |i| i.released)

@@ -20,6 +20,31 @@ pub struct Outcome {
     pub results: serde_json::Value,
 }
 
+impl Outcome {
+    /// Ends a suite: appends its bound checks to the report `md`, writes it to
+    /// `<dir>/report.md` and prints it.
+    fn finish(
+        suite: &'static str,
+        dir: &str,
+        mut md: String,
+        checks: Vec<(String, bool)>,
+        results: Vec<serde_json::Value>,
+    ) -> anyhow::Result<Self> {
+        use std::fmt::Write;
+        let _ = writeln!(md, "\n## Bound checks\n");
+        for (w, ok) in &checks {
+            let _ = writeln!(md, "- **{}** {w}", if *ok { "pass" } else { "FAIL" });
+        }
+        report::write(&Path::new(dir).join("report.md"), &md)?;
+        println!("{md}");
+        Ok(Self {
+            suite,
+            checks,
+            results: serde_json::json!(results),
+        })
+    }
+}
+
 const SUITES: &[&str] = &["poiseuille", "filling", "drop", "jet", "dambreak"];
 
 pub fn main(args: &[String]) -> anyhow::Result<()> {

@@ -92,16 +92,7 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
     )?;
     let _ = writeln!(
         md,
-        "\n![front](front.svg)\n\nns per particle per step counts fluid particles, the whole step (neighbour search, every pass, integration). Frames (ParaView): `{OUT}/dx_*/particles.pvd`.\n\n## Checks\n"
+        "\n![front](front.svg)\n\nns per particle per step counts fluid particles, the whole step (neighbour search, every pass, integration). Frames (ParaView): `{OUT}/dx_*/particles.pvd`."
     );
-    for (w, ok) in &checks {
-        let _ = writeln!(md, "- **{}** {w}", if *ok { "pass" } else { "FAIL" });
-    }
-    report::write(&PathBuf::from(OUT).join("report.md"), &md)?;
-    println!("{md}");
-    Ok(Outcome {
-        suite: "dambreak",
-        checks,
-        results: serde_json::json!(results),
-    })
+    Outcome::finish("dambreak", OUT, md, checks, results)
 }

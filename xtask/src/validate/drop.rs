@@ -192,16 +192,7 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
     )?;
     let _ = writeln!(
         md,
-        "\n![spreading](spreading.svg)\n\n![height](height.svg)\n\nFrames (ParaView): `{OUT}/<fluid>_<D/dx>/particles.pvd`.\n\n## Bound checks\n"
+        "\n![spreading](spreading.svg)\n\n![height](height.svg)\n\nFrames (ParaView): `{OUT}/<fluid>_<D/dx>/particles.pvd`."
     );
-    for (w, ok) in &checks {
-        let _ = writeln!(md, "- **{}** {w}", if *ok { "pass" } else { "FAIL" });
-    }
-    report::write(&PathBuf::from(OUT).join("report.md"), &md)?;
-    println!("{md}");
-    Ok(Outcome {
-        suite: "drop",
-        checks,
-        results: serde_json::json!(results),
-    })
+    Outcome::finish("drop", OUT, md, checks, results)
 }

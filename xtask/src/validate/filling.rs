@@ -135,13 +135,7 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
             let summary = run(scene, &opts, |sim| {
                 let f = sim.fluid();
                 let t = sim.time() as f64;
-                let cavity: f64 = f
-                    .mass
-                    .iter()
-                    .zip(&f.kind)
-                    .filter(|(_, &k)| k == kind::FLUID)
-                    .map(|(&m, _)| m as f64)
-                    .sum();
+                let cavity = sim.melt_mass();
                 let released = sim.released() as f64 * m;
                 worst_mass = worst_mass.max((cavity - released).abs());
                 worst_release =
@@ -257,15 +251,5 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
             }));
         }
     }
-    let _ = writeln!(md, "## Bound checks\n");
-    for (w, ok) in &checks {
-        let _ = writeln!(md, "- **{}** {w}", if *ok { "pass" } else { "FAIL" });
-    }
-    report::write(&PathBuf::from(OUT).join("report.md"), &md)?;
-    println!("{md}");
-    Ok(Outcome {
-        suite: "filling",
-        checks,
-        results: serde_json::json!(results),
-    })
+    Outcome::finish("filling", OUT, md, checks, results)
 }

@@ -121,20 +121,11 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
     ];
     let _ = writeln!(
         md,
-        "\n![buckling](buckling.svg)\n\nCross against the Newtonian nu0 jet: largest measure {:.3} against {:.3}, onset {} against {}. Frames (ParaView): `{OUT}/<scene>/particles.pvd`.\n\n## Bound checks\n",
+        "\n![buckling](buckling.svg)\n\nCross against the Newtonian nu0 jet: largest measure {:.3} against {:.3}, onset {} against {}. Frames (ParaView): `{OUT}/<scene>/particles.pvd`.",
         found[2].0,
         found[0].0,
         found[2].1.map_or("none".into(), |t| format!("{t:.3} s")),
         found[0].1.map_or("none".into(), |t| format!("{t:.3} s")),
     );
-    for (w, ok) in &checks {
-        let _ = writeln!(md, "- **{}** {w}", if *ok { "pass" } else { "FAIL" });
-    }
-    report::write(&PathBuf::from(OUT).join("report.md"), &md)?;
-    println!("{md}");
-    Ok(Outcome {
-        suite: "jet",
-        checks,
-        results: serde_json::json!(results),
-    })
+    Outcome::finish("jet", OUT, md, checks, results)
 }
