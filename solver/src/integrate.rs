@@ -19,12 +19,13 @@ use crate::passes::MIN_CHUNK;
 use rayon::prelude::*;
 
 /// Positions at the end of the step, wrapped into the periodic box (`lo`, `period`; a zero
-/// period leaves that axis alone).
+/// period leaves that axis alone). `xsph` (empty: off) is the XSPH velocity correction, which
+/// moves the particle but is not part of its velocity.
 pub fn drift(
     dt: Real,
     pos: &[Vec3],
     vel: &[Vec3],
-    acc: &[Vec3],
+    (acc, xsph): (&[Vec3], &[Vec3]),
     lo: Vec3,
     period: Vec3,
     out: &mut [Vec3],
@@ -35,6 +36,9 @@ pub fn drift(
         .with_min_len(4 * MIN_CHUNK)
         .for_each(|(i, x)| {
             let mut p = pos[i] + vel[i] * dt + acc[i] * half_dt2;
+            if let Some(dv) = xsph.get(i) {
+                p += dv * dt;
+            }
             for a in 0..3 {
                 if period[a] > 0.0 {
                     if p[a] < lo[a] {

@@ -32,6 +32,8 @@ pub struct Features {
     pub extra_stress: bool,
     /// The scene has boundary particles.
     pub walls: bool,
+    /// Particles drift with the XSPH-smoothed velocity.
+    pub xsph: bool,
 }
 
 /// Per-step scratch and derived fields, allocated once per scene.
@@ -49,6 +51,8 @@ struct Workspace {
     gdot: Vec<Real>,
     tau: Vec<Mat3>,
     art: Vec<Mat3>,
+    /// XSPH velocity correction for the next drift; empty unless XSPH is on.
+    xsph: Vec<Vec3>,
     wall_p: Vec<Real>,
     wall_rho: Vec<Real>,
     wall_v: Vec<Vec3>,
@@ -93,6 +97,9 @@ impl Workspace {
         self.gdot.push(0.0);
         if feat.extra_stress {
             self.tau.push(Mat3::zeros());
+        }
+        if feat.xsph {
+            self.xsph.push(z);
         }
         if feat.artificial_stress {
             self.art.push(Mat3::zeros());
@@ -293,6 +300,7 @@ impl Simulation {
             artificial_stress: art,
             extra_stress: stress || art_tau,
             walls: !boundary.is_empty(),
+            xsph: scene.xsph > 0.0,
         };
         let nb = boundary.len();
         let ws = Workspace {
@@ -313,6 +321,11 @@ impl Simulation {
             },
             art: if art {
                 vec![Mat3::zeros(); n]
+            } else {
+                Vec::new()
+            },
+            xsph: if features.xsph {
+                vec![Vec3::zeros(); n]
             } else {
                 Vec::new()
             },
@@ -374,7 +387,7 @@ impl Simulation {
             dt,
             &f.pos,
             &f.vel,
-            &ws.acc,
+            (&ws.acc, &ws.xsph),
             self.grid_lo,
             self.period,
             &mut ws.pos_new,
@@ -730,6 +743,16 @@ impl Simulation {
             pick!(confined [true] feat.stress, diffusion)
         } else {
             pick!(call [false] feat.stress, diffusion, feat.artificial_stress, av)
+        }
+        if feat.xsph {
+            let f = passes::xsph::XsphInput {
+                pos: &ws.pos_new,
+                vel: &ws.vel_pred,
+                rho: &ws.rho_pred,
+                mass: &self.fluid.mass,
+                kind: &self.fluid.kind,
+            };
+            passes::xsph::compute(&ctx, &f, scene.xsph, &mut ws.xsph);
         }
     }
 

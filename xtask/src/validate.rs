@@ -45,6 +45,43 @@ impl Outcome {
     }
 }
 
+/// Collects side views of a run at chosen times: the first frame at or after each time.
+pub struct SideViews {
+    times: Vec<f64>,
+    /// The frames taken so far.
+    pub frames: Vec<crate::plot::SideFrame>,
+}
+
+impl SideViews {
+    /// Side views at `times` (s, increasing).
+    pub fn at(times: &[f64]) -> Self {
+        Self {
+            times: times.to_vec(),
+            frames: Vec::new(),
+        }
+    }
+
+    /// Takes a side view of `sim` along the y axis (x horizontal, z vertical) if the next time
+    /// is due: the melt particles (not an inflow buffer) with their speed.
+    #[allow(clippy::unnecessary_cast)] // Real -> f64 casts matter with the f32 feature.
+    pub fn offer(&mut self, sim: &sprue::Simulation) {
+        let t = sim.time() as f64;
+        let due = self
+            .times
+            .get(self.frames.len())
+            .is_some_and(|&next| t >= next - 1e-9);
+        if !due {
+            return;
+        }
+        let f = sim.fluid();
+        let points = (0..f.len())
+            .filter(|&i| f.kind[i] == sprue::particles::kind::FLUID)
+            .map(|i| (f.pos[i].x as f64, f.pos[i].z as f64, f.vel[i].norm() as f64))
+            .collect();
+        self.frames.push(crate::plot::SideFrame { t, points });
+    }
+}
+
 const SUITES: &[&str] = &["poiseuille", "filling", "drop", "jet", "dambreak"];
 
 pub fn main(args: &[String]) -> anyhow::Result<()> {

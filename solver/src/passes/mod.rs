@@ -9,6 +9,7 @@ pub mod boundary;
 pub mod inflow;
 pub mod momentum;
 pub mod velocity_gradient;
+pub mod xsph;
 
 use crate::kernel::QuinticSpline;
 use crate::math::{Mat3, Real, Vec3};

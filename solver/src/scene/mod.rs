@@ -135,6 +135,8 @@ pub struct Scene {
     pub fill_interval: Real,
     /// delta of the delta-SPH density diffusion (0: off).
     pub density_diffusion: Real,
+    /// XSPH factor epsilon of the drift velocity (0: off).
+    pub xsph: Real,
     /// Artificial stress against the tensile instability (off: None).
     pub artificial_stress: Option<crate::passes::artificial_stress::ArtificialStress>,
     /// Monaghan's artificial viscosity (alpha, beta) for approaching pairs (off: None).

@@ -47,6 +47,8 @@ pub struct RawScene {
     pub density_diffusion: f64,
     pub artificial_stress: Option<RawArtificialStress>,
     pub artificial_viscosity: Option<RawArtificialViscosity>,
+    #[serde(default)]
+    pub xsph: f64,
 }
 
 /// Monaghan's artificial viscosity: Pi_ab = (-alpha c mu_ab + beta mu_ab^2) / rho_mean.

@@ -454,6 +454,14 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
             "delta above 1 over-diffuses the density; 0.1 is usual",
         ));
     }
+    let xsph = ck.non_negative("xsph", raw.xsph, "the XSPH factor epsilon (0.5 is usual)")?;
+    if xsph > 1.0 {
+        return Err(ck.fail(
+            "xsph",
+            xsph,
+            "an XSPH factor above 1 moves particles faster than their neighbours; 0.5 is usual",
+        ));
+    }
     let artificial_stress = match &raw.artificial_stress {
         None => None,
         Some(a) => {
@@ -544,6 +552,7 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
     }
     Ok(Scene {
         density_diffusion,
+        xsph,
         artificial_stress,
         artificial_viscosity,
         inflow,

@@ -8,8 +8,8 @@
 
 #![allow(clippy::unnecessary_cast)] // Real -> f64 casts matter with the f32 feature.
 
-use super::Outcome;
-use crate::plot::{xy, Series};
+use super::{Outcome, SideViews};
+use crate::plot::{side_views, xy, Series};
 use crate::report;
 use sprue::run::{run, Progress, RunOptions};
 use sprue::Scene;
@@ -40,7 +40,9 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
             out_dir: Some(out),
             progress: Progress::Auto,
         };
+        let mut views = SideViews::at(&[0.0, 0.2, 0.4, 0.6, 1.0, 1.6]);
         let summary = run(scene, &opts, |sim| {
+            views.offer(sim);
             let x = sim
                 .fluid()
                 .pos
@@ -50,6 +52,16 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
                 .fold(0.0, f64::max);
             front.push((sim.time() as f64, x));
         })?;
+        let name = format!("side_dx_{}.svg", (dx * 1e4).round() as u32);
+        side_views(
+            &PathBuf::from(OUT).join(name),
+            &format!("dam break, dx = {dx} m: side view along y"),
+            &views.frames,
+            (0.0, 1.61),
+            (0.0, 0.45),
+            dx,
+            4.0,
+        )?;
         let reach = front.iter().find(|f| f.1 >= 0.9 - 0.5 * dx).map(|f| f.0);
         let per_pair = summary.ns_per_particle_step / summary.mean_neighbours.max(1.0);
         let _ = writeln!(
@@ -92,7 +104,7 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
     )?;
     let _ = writeln!(
         md,
-        "\n![front](front.svg)\n\nns per particle per step counts fluid particles, the whole step (neighbour search, every pass, integration). Frames (ParaView): `{OUT}/dx_*/particles.pvd`."
+        "\n![front](front.svg)\n\nns per particle per step counts fluid particles, the whole step (neighbour search, every pass, integration). Frames (ParaView): `{OUT}/dx_*/particles.pvd`.\n\nSide views (t = 0, 0.2, 0.4, 0.6, 1.0, 1.6 s): ![dx = 0.017](side_dx_170.svg) ![dx = 0.0085](side_dx_85.svg)"
     );
     Outcome::finish("dambreak", OUT, md, checks, results)
 }

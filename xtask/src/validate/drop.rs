@@ -9,8 +9,8 @@
 
 #![allow(clippy::unnecessary_cast)] // Real -> f64 casts matter with the f32 feature.
 
-use super::Outcome;
-use crate::plot::{xy, Series};
+use super::{Outcome, SideViews};
+use crate::plot::{side_views, xy, Series};
 use crate::report;
 use sprue::run::{run, Progress, RunOptions};
 use sprue::{Scene, Simulation};
@@ -65,6 +65,7 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
     let mut curves: Vec<(String, u32, Vec<Sample>)> = Vec::new();
     let mut checks = Vec::new();
     let mut results = Vec::new();
+    let mut side_pictures = Vec::new();
     let _ = writeln!(
         md,
         "| fluid | D/dx | particles | steps | wall time (s) | ns/particle/step | W_x/D at tU/D = 2 | W_y/D | H/D | lowest z (m) |\n|---|---|---|---|---|---|---|---|---|---|"
@@ -79,7 +80,22 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
                 out_dir: Some(out.clone()),
                 progress: Progress::Auto,
             };
-            let summary = run(scene, &opts, |sim| samples.push(measure(sim, dx)))?;
+            let mut views = SideViews::at(&[0.0, 0.01, 0.02, 0.03, 0.04]);
+            let summary = run(scene, &opts, |sim| {
+                samples.push(measure(sim, dx));
+                views.offer(sim);
+            })?;
+            let name = format!("side_{}_{res}.svg", label.to_lowercase());
+            side_views(
+                &PathBuf::from(OUT).join(&name),
+                &format!("{label} drop, D/dx = {res}: side view along y"),
+                &views.frames,
+                (-0.03, 0.03),
+                (0.0, 0.025),
+                0.5 * dx,
+                1.2,
+            )?;
+            side_pictures.push(name);
             let last = *samples.last().expect("frames");
             let lowest = samples.iter().map(|s| s.4).fold(f64::MAX, f64::min);
             let _ = writeln!(
@@ -192,7 +208,10 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
     )?;
     let _ = writeln!(
         md,
-        "\n![spreading](spreading.svg)\n\n![height](height.svg)\n\nFrames (ParaView): `{OUT}/<fluid>_<D/dx>/particles.pvd`."
+        "\n![spreading](spreading.svg)\n\n![height](height.svg)\n\nFrames (ParaView): `{OUT}/<fluid>_<D/dx>/particles.pvd`.\n\n## Side views (tU/D = 0, 0.5, 1, 1.5, 2)\n"
     );
+    for name in &side_pictures {
+        let _ = writeln!(md, "![{name}]({name})\n");
+    }
     Outcome::finish("drop", OUT, md, checks, results)
 }

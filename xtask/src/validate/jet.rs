@@ -9,8 +9,8 @@
 
 #![allow(clippy::unnecessary_cast)] // Real -> f64 casts matter with the f32 feature.
 
-use super::Outcome;
-use crate::plot::{xy, Series};
+use super::{Outcome, SideViews};
+use crate::plot::{side_views, xy, Series};
 use crate::report;
 use sprue::particles::kind;
 use sprue::run::{run, Progress, RunOptions};
@@ -66,13 +66,27 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
         let scene = Scene::load(Path::new(file), &[])?;
         let out = PathBuf::from(OUT).join(Path::new(file).file_stem().unwrap());
         let mut samples: Vec<(f64, f64)> = Vec::new();
+        let t_end = scene.t_end as f64;
+        let dx = scene.dx as f64;
+        let mut views = SideViews::at(&[0.2, 0.4, 0.6, 0.8, 1.0].map(|f| f * t_end));
         let opts = RunOptions {
             out_dir: Some(out),
             progress: Progress::Auto,
         };
         let summary = run(scene, &opts, |sim| {
-            samples.push((sim.time() as f64, buckling_measure(sim)))
+            samples.push((sim.time() as f64, buckling_measure(sim)));
+            views.offer(sim);
         })?;
+        let stem = Path::new(file).file_stem().unwrap().to_string_lossy();
+        side_views(
+            &PathBuf::from(OUT).join(format!("side_{stem}.svg")),
+            &format!("{label}: side view along y"),
+            &views.frames,
+            (-0.04, 0.04),
+            (0.0, H),
+            0.5 * dx,
+            1.5,
+        )?;
         let largest = samples.iter().map(|s| s.1).fold(0.0, f64::max);
         let onset = samples.iter().find(|s| s.1 > 0.5).map(|s| s.0);
         let _ = writeln!(
@@ -121,7 +135,7 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
     ];
     let _ = writeln!(
         md,
-        "\n![buckling](buckling.svg)\n\nCross against the Newtonian nu0 jet: largest measure {:.3} against {:.3}, onset {} against {}. Frames (ParaView): `{OUT}/<scene>/particles.pvd`.",
+        "\n![buckling](buckling.svg)\n\nSide views: ![Re 0.25](side_jet_buckling.svg) ![Re 2](side_jet_buckling_re2.svg) ![Cross](side_jet_buckling_cross.svg)\n\nCross against the Newtonian nu0 jet: largest measure {:.3} against {:.3}, onset {} against {}. Frames (ParaView): `{OUT}/<scene>/particles.pvd`.",
         found[2].0,
         found[0].0,
         found[2].1.map_or("none".into(), |t| format!("{t:.3} s")),
