@@ -72,8 +72,13 @@ impl FrameWriter {
         write_points(&self.dir.join(&name), &points, arrays)?;
         self.frames.push((sim.time(), name));
         write_pvd(&self.dir.join("particles.pvd"), &self.frames)?;
-        self.series
-            .push(sim.time(), sim.next_dt().0, sim.steps(), &sim.stats())
+        self.series.push(
+            sim.time(),
+            sim.next_dt().0,
+            sim.steps(),
+            &sim.stats(),
+            &sim.totals(),
+        )
     }
 }
 

@@ -18,6 +18,17 @@ use sprue_mesher::{
     MeshCavity, NodeKind, Pipe,
 };
 
+/// Conserved quantities of the melt ([`Simulation::totals`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Totals {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Momentum, kg m/s.
+    pub momentum: [f64; 3],
+    /// Potential energy in the body force, J (zero at the origin).
+    pub potential_energy: f64,
+}
+
 /// Which optional work a scene's step does, decided once before the time loop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Features {
@@ -34,6 +45,8 @@ pub struct Features {
     pub walls: bool,
     /// Particles drift with the XSPH-smoothed velocity.
     pub xsph: bool,
+    /// Boundary particles whose cell has no fluid in its stencil skip the wall pass.
+    pub skip_far_boundary: bool,
 }
 
 /// Per-step scratch and derived fields, allocated once per scene.
@@ -301,6 +314,7 @@ impl Simulation {
             extra_stress: stress || art_tau,
             walls: !boundary.is_empty(),
             xsph: scene.xsph > 0.0,
+            skip_far_boundary: true,
         };
         let nb = boundary.len();
         let ws = Workspace {
@@ -545,7 +559,7 @@ impl Simulation {
             .fluid_cells
             .sort(&self.grid, &self.ws.pos_new)
             .is_some();
-        if self.features.walls {
+        if self.features.walls && self.features.skip_far_boundary {
             // Which cells have fluid in their stencil.
             let near = &mut self.ws.fluid_near;
             near.clear();
@@ -913,6 +927,24 @@ impl Simulation {
             .sum()
     }
 
+    /// Mass (kg), momentum (kg m/s) and potential energy in the body force (J, zero at the
+    /// origin) of the melt (fluid particles, not an inflow buffer): the conserved quantities
+    /// whose drift a long run measures.
+    pub fn totals(&self) -> Totals {
+        let f = &self.fluid;
+        let g = self.scene.body_force;
+        let mut t = Totals::default();
+        for i in (0..f.len()).filter(|&i| f.kind[i] == kind::FLUID) {
+            let m = f.mass[i] as f64;
+            t.mass += m;
+            for a in 0..3 {
+                t.momentum[a] += m * f.vel[i][a] as f64;
+                t.potential_energy -= m * (g[a] * f.pos[i][a]) as f64;
+            }
+        }
+        t
+    }
+
     /// Inflow buffer particles released into the cavity so far.
     pub fn released(&self) -> u64 {
         self.inflow.as_ref().map_or(0, |i| i.released)
@@ -1027,6 +1059,20 @@ impl Simulation {
     /// Which optional passes the step runs.
     pub fn features(&self) -> Features {
         self.features
+    }
+    /// Turns off what the per-scene pipeline saves, for benchmarks that measure the saving:
+    /// `shear`, the shear rate (velocity-gradient pass) every step even where the viscosity
+    /// does not depend on it; `far_boundary`, the wall pass for every boundary particle, near
+    /// fluid or not. The results are the same; only the cost changes.
+    pub fn without_savings(&mut self, shear: bool, far_boundary: bool) {
+        if shear && !self.features.shear_in_step {
+            self.features.shear_in_step = true;
+            self.ws.gdot.resize(self.fluid.len(), 0.0);
+        }
+        if far_boundary {
+            self.features.skip_far_boundary = false;
+            self.ws.fluid_near.clear();
+        }
     }
     /// The smoothing kernel.
     pub fn kernel(&self) -> &QuinticSpline {

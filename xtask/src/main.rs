@@ -7,6 +7,7 @@ mod bench;
 mod molds;
 mod plot;
 mod report;
+mod stress;
 mod validate;
 
 use std::path::PathBuf;
@@ -20,7 +21,11 @@ tasks:
                                  non-zero when a case misses its bound.
                                  suites: poiseuille, filling (default: all)
                                  --full  add the fine resolutions (R/dx = 24, 32; dx = 0.25 mm)
-  bench [mesh]                   benchmarks (they measure, never assert): target/bench/<suite>.md
+  bench [SUITE...] [--full]      benchmarks (they measure, never assert): target/bench/report.md
+                                 suites: throughput, savings, precision, mesh (default: all)
+                                 --full  longer timings, R/dx up to 32
+  stress [RUN...]                stability sweeps (CFL, inflow speed, viscosity, artificial terms,
+                                 long runs): target/stress/report.md; fails only on a panic or hang
   molds                          regenerate molds/thin_plate.{stl,obj} and molds/z_mold.{stl,obj}
 ";
 
@@ -35,6 +40,7 @@ fn main() -> anyhow::Result<()> {
         Some("validate") => validate::main(&args[1..]),
         Some("molds") => molds::main(&args[1..]),
         Some("bench") => bench::main(&args[1..]),
+        Some("stress") => stress::main(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             print!("{USAGE}");
             Ok(())

@@ -3,6 +3,7 @@
 use super::{write_atomic, OutputError};
 use crate::integrate::StepStats;
 use crate::math::Real;
+use crate::simulation::Totals;
 use std::fmt::Write;
 use std::path::PathBuf;
 
@@ -13,7 +14,8 @@ pub struct SeriesWriter {
 }
 
 /// Column names of `series.csv`.
-pub const COLUMNS: &str = "t_s,dt_s,steps,kinetic_energy_j,max_speed_m_s,max_density_error";
+pub const COLUMNS: &str = "t_s,dt_s,steps,kinetic_energy_j,max_speed_m_s,max_density_error,\
+potential_energy_j,mass_kg,momentum_x_kg_m_s,momentum_y_kg_m_s,momentum_z_kg_m_s";
 
 impl SeriesWriter {
     /// A writer for `path`, with the header row.
@@ -31,11 +33,13 @@ impl SeriesWriter {
         dt: Real,
         steps: u64,
         s: &StepStats,
+        totals: &Totals,
     ) -> Result<(), OutputError> {
+        let [px, py, pz] = totals.momentum;
         let _ = writeln!(
             self.text,
-            "{t:.9e},{dt:.6e},{steps},{:.6e},{:.6e},{:.6e}",
-            s.kinetic_energy, s.v_max, s.density_error
+            "{t:.9e},{dt:.6e},{steps},{:.6e},{:.6e},{:.6e},{:.9e},{:.9e},{px:.6e},{py:.6e},{pz:.6e}",
+            s.kinetic_energy, s.v_max, s.density_error, totals.potential_energy, totals.mass
         );
         write_atomic(&self.path, self.text.as_bytes())
     }

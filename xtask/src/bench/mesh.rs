@@ -1,8 +1,5 @@
-//! `cargo xtask bench`: benchmarks (they measure; the tests assert). Results go to
-//! `target/bench/<suite>.md` and `target/xtask/bench.json`.
-//!
-//! Suites: `mesh` (issue 3's meshing goal: the thin plate at dx = 0.1 mm and plate_holes at
-//! dx = 0.5 mm, each under 10 s on 2 cores).
+//! `cargo xtask bench mesh`: issue 3's meshing goal, the thin plate at dx = 0.1 mm and
+//! plate_holes at dx = 0.5 mm, each under 10 s on 2 cores.
 
 use crate::report;
 use sprue_mesher::{
@@ -19,14 +16,7 @@ struct MeshCase {
     gate: Option<Gate>,
 }
 
-pub fn main(args: &[String]) -> anyhow::Result<()> {
-    match args.first().map(String::as_str) {
-        Some("mesh") | None => mesh(),
-        Some(other) => anyhow::bail!("unknown bench suite `{other}`; suites: mesh"),
-    }
-}
-
-fn mesh() -> anyhow::Result<()> {
+pub fn run() -> anyhow::Result<()> {
     let cases = [
         MeshCase {
             file: "molds/thin_plate.stl",
@@ -97,12 +87,7 @@ fn mesh() -> anyhow::Result<()> {
         json.push(serde_json::json!({"file": c.file, "dx": c.dx, "total_s": best.0, "import_s": best.1, "classify_s": best.2}));
     }
     report::write(Path::new("target/bench/mesh.md"), &md)?;
-    report::write(
-        Path::new("target/xtask/bench.json"),
-        &serde_json::to_string_pretty(
-            &serde_json::json!({"provenance": report::provenance(), "mesh": json}),
-        )?,
-    )?;
+    super::save_json("mesh", serde_json::json!(json))?;
     println!("{md}");
     Ok(())
 }

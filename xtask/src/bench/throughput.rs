@@ -1,0 +1,116 @@
+//! `cargo xtask bench throughput`: the cost of a whole step (neighbour search, every pass,
+//! integration) on the issue's two sizes, for 1 and 2 threads: the dam break at dx = 0.0085 m
+//! (DualSPHysics' 01_DamBreak, about 130,000 water particles) and the thin plate at
+//! dx = 0.25 mm, full of melt (105,000 particles). Reported: ns per step per fluid particle,
+//! per particle of every kind (DualSPHysics' count), per neighbour interaction; neighbour pairs
+//! per second; the speed-up from 1 to 2 threads; resident memory per particle.
+
+use super::{resident_bytes, save_json, time_steps, with_threads, Timing};
+use crate::report;
+use sprue::{Scene, Simulation};
+use std::fmt::Write;
+use std::path::Path;
+
+struct Case {
+    label: &'static str,
+    file: &'static str,
+    overrides: &'static [&'static str],
+}
+
+const CASES: &[Case] = &[
+    Case {
+        label: "dam break, dx = 0.0085 m",
+        file: "molds/dam_break.json",
+        overrides: &["dx=0.0085"],
+    },
+    Case {
+        label: "thin plate (full), dx = 0.25 mm",
+        file: "molds/thin_plate.json",
+        overrides: &["dx=2.5e-4", "initial=\"full\""],
+    },
+];
+
+/// Steps before timing (the first steps sort the particles and settle the time step).
+const WARM_UP: u64 = 5;
+
+pub fn run(full: bool) -> anyhow::Result<()> {
+    let steps: u64 = if full { 200 } else { 40 };
+    let mut md = String::from("# Throughput\n\n");
+    let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
+    let _ = writeln!(
+        md,
+        "A whole step each (neighbour search, every pass, integration, stability monitor), \
+         {steps} steps after {WARM_UP} warm-up steps from the scene's initial state; f64, \
+         h = dx (quintic kernel, support 3 h). ns per particle per step is given per fluid \
+         particle and per particle of every kind (fluid + wall + dummy, as DualSPHysics counts); \
+         ns per neighbour = step time / (fluid particles x mean neighbours). Memory: resident \
+         set growth from before the scene is built to after the steps, per particle of every \
+         kind.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| case | threads | fluid | wall + dummy (with fluid near) | mean neighbours | ms per step | ns / fluid particle / step | ns / particle (all) / step | ns / neighbour | pairs / s | speed-up | memory / particle |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    let mut json = Vec::new();
+    for c in CASES {
+        let mut one_thread: Option<Timing> = None;
+        for threads in [1usize, 2] {
+            let overrides: Vec<String> = c.overrides.iter().map(|s| s.to_string()).collect();
+            let scene = Scene::load(Path::new(c.file), &overrides)?;
+            let (timing, bytes) = with_threads(threads, || -> anyhow::Result<(Timing, u64)> {
+                let before = resident_bytes();
+                let mut sim = Simulation::new(scene)?;
+                time_steps(&mut sim, WARM_UP)?;
+                let t = time_steps(&mut sim, steps)?;
+                Ok((t, resident_bytes().saturating_sub(before)))
+            })??;
+            let speedup = one_thread.map_or(1.0, |o| o.ns_per_step() / timing.ns_per_step());
+            if threads == 1 {
+                one_thread = Some(timing);
+            }
+            let per_particle = bytes as f64 / (timing.fluid + timing.boundary) as f64;
+            let _ = writeln!(
+                md,
+                "| {} | {threads} | {} | {} ({}) | {:.1} | {:.1} | {:.0} | {:.0} | {:.2} | {:.3e} | {speedup:.2} | {per_particle:.0} B |",
+                c.label,
+                timing.fluid,
+                timing.boundary,
+                timing.active_boundary,
+                timing.mean_neighbours,
+                timing.ns_per_step() * 1e-6,
+                timing.ns_per_fluid(),
+                timing.ns_per_all(),
+                timing.ns_per_neighbour(),
+                timing.pairs_per_s(),
+            );
+            println!(
+                "metric bench throughput case={:?} threads={threads} ns_per_fluid={:.0} ns_per_all={:.0} ns_per_neighbour={:.2} mean_neighbours={:.1} speedup={speedup:.2} bytes_per_particle={per_particle:.0}",
+                c.label,
+                timing.ns_per_fluid(),
+                timing.ns_per_all(),
+                timing.ns_per_neighbour(),
+                timing.mean_neighbours
+            );
+            json.push(serde_json::json!({
+                "case": c.label, "threads": threads, "steps": timing.steps, "fluid": timing.fluid,
+                "boundary": timing.boundary, "active_boundary": timing.active_boundary,
+                "mean_neighbours": timing.mean_neighbours, "ns_per_step": timing.ns_per_step(),
+                "ns_per_fluid_particle_step": timing.ns_per_fluid(),
+                "ns_per_particle_step_all": timing.ns_per_all(),
+                "ns_per_neighbour": timing.ns_per_neighbour(), "pairs_per_s": timing.pairs_per_s(),
+                "speedup": speedup, "bytes_per_particle": per_particle,
+            }));
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\nPeers on a machine like this one (issue 6): DualSPHysics 5 CPU on its 01_DamBreak at \
+         dx = 0.0085 m, 4,765 ns per particle (all) per step at h = 1.73 dx (163 neighbours, \
+         about 40 ns per neighbour), 2,517 ns at h = 1.30 dx (77 neighbours); PySPH 4,305 ns. \
+         Goal: at most 1,200 ns per particle per step and 10 ns per neighbour."
+    );
+    report::write(Path::new("target/bench/throughput.md"), &md)?;
+    save_json("throughput", serde_json::json!(json))?;
+    println!("{md}");
+    Ok(())
+}
