@@ -212,6 +212,10 @@ fn free_surface_terms_are_checked_and_refused_with_the_consistent_form() {
     assert_mentions(&msg, &["artificial_stress.n", "whole number"]);
     let msg = error_with(&[r#"artificial_viscosity={"alpha":-1}"#]);
     assert_mentions(&msg, &["artificial_viscosity.alpha"]);
+    let msg = error_with(&["xsph=1.5"]);
+    assert_mentions(&msg, &["xsph", "0.5 is usual"]);
+    let msg = error_with(&["xsph=-0.1"]);
+    assert_mentions(&msg, &["xsph", "zero or positive"]);
     // The pipe scene uses the consistent pressure form.
     let msg = error_with(&[r#"artificial_stress={"eps":0.3}"#]);
     assert_mentions(&msg, &["momentum.pressure", "symmetric"]);

@@ -32,4 +32,4 @@ pub mod timestep;
 
 pub use error::SolverError;
 pub use scene::Scene;
-pub use simulation::{Features, Simulation, Totals};
+pub use simulation::{Features, PassTimes, Simulation, Totals};

@@ -17,6 +17,42 @@ use sprue_mesher::{
     boundary_layers, classify, open_gate, place_inflow_buffer, BoxCavity, Cavity, Lattice,
     MeshCavity, NodeKind, Pipe,
 };
+use std::time::{Duration, Instant};
+
+/// Wall time spent in each part of the step, summed over the steps so far: where a scene's
+/// time goes (the bench report prints it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PassTimes {
+    /// Drift, prediction, final kick with the stability monitor.
+    pub integrate: Duration,
+    /// Cell sort of the fluid and reordering of its arrays.
+    pub sort: Duration,
+    /// Equation of state and inflow buffer pressure.
+    pub eos: Duration,
+    /// Wall pass: extrapolated pressure, density, ghost velocity (and stress).
+    pub walls: Duration,
+    /// Velocity gradient, shear rate and viscosity (and artificial stress).
+    pub shear: Duration,
+    /// The pair loop: momentum and continuity.
+    pub momentum: Duration,
+    /// XSPH, inflow release and seeding, the next time step.
+    pub other: Duration,
+}
+
+impl PassTimes {
+    /// The parts with their names, in step order.
+    pub fn parts(&self) -> [(&'static str, Duration); 7] {
+        [
+            ("integrate", self.integrate),
+            ("sort", self.sort),
+            ("eos", self.eos),
+            ("walls", self.walls),
+            ("shear", self.shear),
+            ("momentum", self.momentum),
+            ("other", self.other),
+        ]
+    }
+}
 
 /// Conserved quantities of the melt ([`Simulation::totals`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -170,6 +206,7 @@ pub struct Simulation {
     dt: Real,
     limit: Limit,
     stats: StepStats,
+    times: PassTimes,
 }
 
 impl Simulation {
@@ -376,6 +413,7 @@ impl Simulation {
             dt: 0.0,
             limit: Limit::Acoustic,
             stats: StepStats::default(),
+            times: PassTimes::default(),
         };
         sim.sort_fluid();
         sim.ws.vel_pred.copy_from_slice(&sim.fluid.vel);
@@ -384,7 +422,21 @@ impl Simulation {
         sim.prescribe_inflow(0.0);
         std::mem::swap(&mut sim.ws.acc, &mut sim.ws.acc_new);
         std::mem::swap(&mut sim.ws.drho, &mut sim.ws.drho_new);
-        sim.stats.a_max = sim.ws.acc.iter().map(|a| a.norm()).fold(0.0, Real::max);
+        // The initial state's figures: the first time step sees the initial speeds, and the
+        // first row of series.csv the initial kinetic energy.
+        let (f, rho0) = (&sim.fluid, sim.scene.rho0);
+        sim.stats = StepStats {
+            v_max: f.vel.iter().map(|v| v.norm()).fold(0.0, Real::max),
+            a_max: sim.ws.acc.iter().map(|a| a.norm()).fold(0.0, Real::max),
+            density_error: f
+                .rho
+                .iter()
+                .map(|r| (r / rho0 - 1.0).abs())
+                .fold(0.0, Real::max),
+            kinetic_energy: (0..f.len())
+                .map(|i| 0.5 * f.mass[i] * f.vel[i].norm_squared())
+                .sum(),
+        };
         sim.update_dt();
         Ok(sim)
     }
@@ -394,6 +446,7 @@ impl Simulation {
     /// On an unstable step the state is left as it was before the step.
     pub fn step(&mut self, max_dt: Real) -> Result<(), SolverError> {
         let dt = self.dt.min(max_dt);
+        let clock = Instant::now();
         let ws = &mut self.ws;
         let f = &self.fluid;
         // 1. Drift: the end-of-step positions, wrapped into the periodic box.
@@ -406,8 +459,10 @@ impl Simulation {
             self.period,
             &mut ws.pos_new,
         );
+        let t_drift = clock.elapsed();
         // 2. Neighbour grid: counting sort of all particle arrays by the cell of the new position.
         self.sort_fluid();
+        let t_sort = clock.elapsed();
         // 3. Predict velocity and density at the end of the step, for the rates.
         let (f, ws) = (&self.fluid, &mut self.ws);
         integrate::predict(
@@ -419,8 +474,10 @@ impl Simulation {
         );
         // 4. Rates: equation of state, walls, shear rate, momentum and continuity; the inflow
         //    buffer's motion is prescribed.
+        let t_predict = clock.elapsed();
         self.evaluate();
         self.prescribe_inflow(self.time + dt);
+        let t_rates = clock.elapsed();
         // 5. Final kick with the stability monitor; the old state is intact if it fails.
         let (f, ws) = (&self.fluid, &mut self.ws);
         let stats = integrate::correct(
@@ -446,9 +503,14 @@ impl Simulation {
         self.stats = stats;
         self.time += dt;
         self.steps += 1;
+        let t_kick = clock.elapsed();
         // 7. Inflow: buffer particles past the gate face become fluid; new ones are seeded behind.
         self.release_inflow();
         self.update_dt();
+        let t = &mut self.times;
+        t.integrate += t_drift + (t_predict - t_sort) + (t_kick - t_rates);
+        t.sort += t_sort - t_drift;
+        t.other += clock.elapsed() - t_kick;
         Ok(())
     }
 
@@ -569,7 +631,7 @@ impl Simulation {
             for c in 0..self.grid.n_cells() {
                 if start[c + 1] > start[c] {
                     let coords = [c % nx, (c / nx) % ny, c / (nx * ny)];
-                    for &s in self.grid.stencil(coords).cells() {
+                    for s in self.grid.stencil(coords).cells() {
                         near[s as usize] = true;
                     }
                 }
@@ -602,6 +664,7 @@ impl Simulation {
     }
 
     fn evaluate_with<W: Wrap>(&mut self, wrap: W) {
+        let clock = Instant::now();
         let (scene, ws, feat) = (&self.scene, &mut self.ws, self.features);
         let eos = scene.eos;
         // Equation of state, and the viscosity where it does not depend on shear.
@@ -653,6 +716,7 @@ impl Simulation {
             );
             std::mem::swap(&mut ws.p, &mut ws.tmp_r);
         }
+        let t_eos = clock.elapsed();
         if feat.walls {
             let near = FluidNear {
                 pos: &ws.pos_new,
@@ -679,6 +743,7 @@ impl Simulation {
             volume: self.boundary.volume,
             kind: &self.boundary.kind,
         };
+        let t_walls = clock.elapsed();
         if feat.shear_in_step {
             let fluid = FluidView {
                 pos: &ws.pos_new,
@@ -729,6 +794,7 @@ impl Simulation {
             tau: &ws.tau,
             art: &ws.art,
         };
+        let t_shear = clock.elapsed();
         let (acc, drho) = (&mut ws.acc_new, &mut ws.drho_new);
         let consistent = scene.pressure_form == PressureForm::Consistent;
         let diffusion = scene.density_diffusion > 0.0;
@@ -758,6 +824,7 @@ impl Simulation {
         } else {
             pick!(call [false] feat.stress, diffusion, feat.artificial_stress, av)
         }
+        let t_momentum = clock.elapsed();
         if feat.xsph {
             let f = passes::xsph::XsphInput {
                 pos: &ws.pos_new,
@@ -768,6 +835,12 @@ impl Simulation {
             };
             passes::xsph::compute(&ctx, &f, scene.xsph, &mut ws.xsph);
         }
+        let t = &mut self.times;
+        t.eos += t_eos;
+        t.walls += t_walls - t_eos;
+        t.shear += t_shear - t_walls;
+        t.momentum += t_momentum - t_shear;
+        t.other += clock.elapsed() - t_momentum;
     }
 
     fn update_dt(&mut self) {
@@ -1055,6 +1128,55 @@ impl Simulation {
     /// Figures of the current state.
     pub fn stats(&self) -> StepStats {
         self.stats
+    }
+    /// Heap memory held by the particle arrays, the step's workspace and the cell lists, bytes
+    /// (the cavity nodes of the fill-time map included).
+    pub fn memory_bytes(&self) -> usize {
+        fn b<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        let (f, w, ws) = (&self.fluid, &self.boundary, &self.ws);
+        let fluid = b(&f.pos) + b(&f.vel) + b(&f.rho) + b(&f.mass) + b(&f.id) + b(&f.kind);
+        let boundary = b(&w.pos) + b(&w.normal) + b(&w.distance) + b(&w.kind) + b(&w.id);
+        let vectors = [
+            &ws.pos_new,
+            &ws.vel_pred,
+            &ws.acc,
+            &ws.acc_new,
+            &ws.xsph,
+            &ws.wall_v,
+            &ws.tmp_v,
+        ];
+        let scalars = [
+            &ws.rho_pred,
+            &ws.drho,
+            &ws.drho_new,
+            &ws.p,
+            &ws.mu,
+            &ws.gdot,
+            &ws.wall_p,
+            &ws.wall_rho,
+            &ws.wall_wsum,
+            &ws.tmp_r,
+        ];
+        let work = vectors.iter().map(|v| b(v)).sum::<usize>()
+            + scalars.iter().map(|v| b(v)).sum::<usize>()
+            + b(&ws.tau)
+            + b(&ws.art)
+            + b(&ws.wall_tau)
+            + b(&ws.tmp_u)
+            + b(&ws.tmp_k)
+            + b(&ws.fluid_near);
+        fluid
+            + boundary
+            + work
+            + self.fluid_cells.bytes()
+            + self.boundary_cells.bytes()
+            + b(&self.cavity_nodes)
+    }
+    /// Wall time spent in each part of the step so far.
+    pub fn pass_times(&self) -> PassTimes {
+        self.times
     }
     /// Which optional passes the step runs.
     pub fn features(&self) -> Features {

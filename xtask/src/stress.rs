@@ -151,7 +151,13 @@ fn cases() -> Vec<Case> {
         "molds/poiseuille.json",
         &[
             "t_end=10".into(),
-            "output.interval=0.5".into(),
+            format!(
+                "output.times=[{}]",
+                (1..=20)
+                    .map(|i| format!("{}", 0.5 * i as f64))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            ),
             "stability.max_density_error=0.05".into(),
         ],
         false,
@@ -309,7 +315,10 @@ pub fn main(args: &[String]) -> anyhow::Result<()> {
         .args(["build", "--release", "-q", "-p", "sprue", "--bin", "sprue"])
         .status()?;
     anyhow::ensure!(st.success(), "building the sprue binary failed");
-    let bin = PathBuf::from("target/release/sprue");
+    // A private copy: a rebuild of target/release during the sweeps must not change the runs.
+    std::fs::create_dir_all(OUT)?;
+    let bin = PathBuf::from(OUT).join("sprue");
+    std::fs::copy("target/release/sprue", &bin)?;
     let mut md = String::from("# Stress tests: where the method breaks\n\n");
     let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
     let _ = writeln!(
@@ -337,14 +346,22 @@ pub fn main(args: &[String]) -> anyhow::Result<()> {
         }
         let o = run_case(&bin, &c)?;
         bad += usize::from(o.class == "PANIC" || o.class == "HANG");
+        let energy = if c.energy_check {
+            format!("{:.2e}", o.drift.0)
+        } else {
+            "-".into()
+        };
+        let mass = if o.drift.1.is_nan() {
+            "- (inflow)".into()
+        } else {
+            format!("{:.1e}", o.drift.1)
+        };
         let _ = writeln!(
             md,
-            "| {} | {} | {:.1} | {:.2e} | {:.1e} | {:.2e} | {} |",
+            "| {} | {} | {:.1} | {energy} | {mass} | {:.2e} | {} |",
             c.name,
             o.class,
             o.secs,
-            o.drift.0,
-            o.drift.1,
             o.drift.2,
             o.detail.replace('|', "/")
         );

@@ -3,7 +3,17 @@
 use crate::math::{Real, Vec3};
 use rayon::prelude::*;
 
-/// A uniform grid of cells at least one kernel support wide, row-major with x fastest.
+/// Cells per kernel support: a cell is at least `support / REACH` wide, and the stencil reaches
+/// `REACH` cells each way. With REACH = 1 the 27 candidate cells hold 27/4.19 = 6.4 times the
+/// particles inside the support sphere; with 2, (5/2)^3 = 15.6 supports cubed, 3.7 times: 42 %
+/// fewer distance tests per pair found, and the 25 rows of 5 cells are each one contiguous run
+/// of the cell-sorted particles.
+pub const REACH: usize = 2;
+
+/// Rows in a stencil: (2 REACH + 1)^2, twice over for a wrapped periodic x axis.
+const MAX_ROWS: usize = 2 * (2 * REACH + 1) * (2 * REACH + 1);
+
+/// A uniform grid of cells at least `support / REACH` wide, row-major with x fastest.
 ///
 /// On a periodic axis the grid spans exactly one period with a whole number of cells. Points
 /// outside the grid on a non-periodic axis are clamped into the edge cells: clamping never moves
@@ -16,33 +26,41 @@ pub struct CellGrid {
     periodic: [bool; 3],
 }
 
-/// The cells (at most 27) whose particles can be within one support of a point in a given cell.
+/// The cells whose particles can be within one support of a point in a given cell, as runs of
+/// consecutive cell indices (rows along x): `first..end`, each cell in at most one run.
 #[derive(Clone, Copy, Debug)]
 pub struct Stencil {
-    cells: [u32; 27],
+    rows: [(u32, u32); MAX_ROWS],
     len: usize,
 }
 
 impl Stencil {
-    /// The cell indices, each at most once.
+    /// The runs of cells `first..end`; the particles of a run are contiguous in a cell-sorted
+    /// array, from `start[first]` to `start[end]`.
     #[inline(always)]
-    pub fn cells(&self) -> &[u32] {
-        &self.cells[..self.len]
+    pub fn rows(&self) -> &[(u32, u32)] {
+        &self.rows[..self.len]
+    }
+
+    /// Every cell of the stencil, once.
+    pub fn cells(&self) -> impl Iterator<Item = u32> + '_ {
+        self.rows().iter().flat_map(|&(a, b)| a..b)
     }
 }
 
 impl CellGrid {
-    /// A grid over `[lo, hi]` with cells at least `support` wide. On a periodic axis `hi - lo`
-    /// is the period.
+    /// A grid over `[lo, hi]` with cells at least `support / REACH` wide, for neighbours
+    /// within `support`. On a periodic axis `hi - lo` is the period.
     pub fn new(lo: Vec3, hi: Vec3, support: Real, periodic: [bool; 3]) -> Self {
         let mut dims = [1usize; 3];
         let mut inv_cell = Vec3::zeros();
+        let cell = support / REACH as Real;
         for a in 0..3 {
-            let len = (hi[a] - lo[a]).max(support);
+            let len = (hi[a] - lo[a]).max(cell);
             let n = if periodic[a] {
-                (len / support).floor().max(1.0) as usize
+                (len / cell).floor().max(1.0) as usize
             } else {
-                (len / support).ceil().max(1.0) as usize
+                (len / cell).ceil().max(1.0) as usize
             };
             dims[a] = n;
             inv_cell[a] = n as Real / len;
@@ -86,36 +104,58 @@ impl CellGrid {
         self.index(self.coords(p))
     }
 
-    /// The neighbouring cells of cell `c`, including itself, each listed once even where a
-    /// periodic axis has fewer than three cells.
+    /// The neighbouring cells of cell `c` (`REACH` each way), including itself, each listed
+    /// once even where a periodic axis has fewer than `2 REACH + 1` cells.
     #[inline]
     pub fn stencil(&self, c: [usize; 3]) -> Stencil {
-        let axis = |a: usize| -> ([usize; 3], usize) {
-            let n = self.dims[a];
-            let i = c[a];
-            if self.periodic[a] {
-                match n {
-                    1 => ([0, 0, 0], 1),
-                    2 => ([0, 1, 0], 2),
-                    _ => ([(i + n - 1) % n, i, (i + 1) % n], 3),
+        const W: usize = 2 * REACH + 1;
+        // The distinct cell coordinates along axis `a`, in increasing order where unwrapped.
+        let axis = |a: usize| -> ([usize; W], usize) {
+            let (n, i) = (self.dims[a], c[a]);
+            let mut out = [0; W];
+            if self.periodic[a] && n > W {
+                for (d, o) in out.iter_mut().enumerate() {
+                    *o = (i + n + d - REACH) % n;
                 }
+                (out, W)
+            } else if self.periodic[a] {
+                for (d, o) in out.iter_mut().enumerate().take(n) {
+                    *o = d;
+                }
+                (out, n)
             } else {
-                let lo = i.saturating_sub(1);
-                let hi = (i + 1).min(n - 1);
-                ([lo, lo + 1, lo + 2], hi - lo + 1)
+                let lo = i.saturating_sub(REACH);
+                let hi = (i + REACH).min(n - 1);
+                for (d, o) in out.iter_mut().enumerate().take(hi - lo + 1) {
+                    *o = lo + d;
+                }
+                (out, hi - lo + 1)
             }
         };
+        // Runs of consecutive x cells.
         let (xs, nx) = axis(0);
+        let mut runs = [(0usize, 0usize); 2];
+        let mut n_runs = 0;
+        for &x in &xs[..nx] {
+            if n_runs > 0 && runs[n_runs - 1].1 == x {
+                runs[n_runs - 1].1 = x + 1;
+            } else {
+                // The first run, or a wrapped axis restarting at 0.
+                runs[n_runs] = (x, x + 1);
+                n_runs += 1;
+            }
+        }
         let (ys, ny) = axis(1);
         let (zs, nz) = axis(2);
         let mut s = Stencil {
-            cells: [0; 27],
+            rows: [(0, 0); MAX_ROWS],
             len: 0,
         };
         for &z in &zs[..nz] {
             for &y in &ys[..ny] {
-                for &x in &xs[..nx] {
-                    s.cells[s.len] = self.index([x, y, z]) as u32;
+                for &(x0, x1) in &runs[..n_runs] {
+                    let first = self.index([x0, y, z]) as u32;
+                    s.rows[s.len] = (first, first + (x1 - x0) as u32);
                     s.len += 1;
                 }
             }
@@ -135,6 +175,14 @@ pub struct CellList {
 }
 
 impl CellList {
+    /// Heap memory held, bytes.
+    pub fn bytes(&self) -> usize {
+        4 * (self.start.capacity()
+            + self.keys.capacity()
+            + self.cursor.capacity()
+            + self.perm.capacity())
+    }
+
     /// Bins `pos` into `grid` by a stable counting sort. Returns the permutation that sorts the
     /// particles by cell (new index i takes old index `perm[i]`), or `None` when they already
     /// are in cell order, as they mostly are from one step to the next.
@@ -196,13 +244,14 @@ mod tests {
             1.0,
             [false, false, true],
         );
-        assert_eq!(g.dims(), [10, 10, 2]);
+        // Cells of support / REACH = 0.5: z has 5 cells, exactly the stencil's width.
+        assert_eq!(g.dims(), [20, 20, 5]);
         let s = g.stencil([0, 5, 1]);
-        assert_eq!(s.cells().len(), 2 * 3 * 2);
-        let mut c = s.cells().to_vec();
+        let mut c: Vec<u32> = s.cells().collect();
+        assert_eq!(c.len(), 3 * 5 * 5);
         c.sort();
         c.dedup();
-        assert_eq!(c.len(), s.cells().len());
+        assert_eq!(c.len(), 3 * 5 * 5);
     }
 
     #[test]

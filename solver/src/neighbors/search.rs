@@ -63,9 +63,9 @@ pub fn for_each_neighbour<W: Wrap, F: FnMut(usize, Vec3, Real)>(
     r2max: Real,
     mut f: F,
 ) {
-    for &c in stencil.cells() {
-        let s = start[c as usize] as usize;
-        let e = start[c as usize + 1] as usize;
+    for &(first, end) in stencil.rows() {
+        let s = start[first as usize] as usize;
+        let e = start[end as usize] as usize;
         for (b, xb) in pos[s..e].iter().enumerate() {
             let d = wrap.apply(xa - xb);
             let r2 = d.norm_squared();

@@ -98,6 +98,10 @@ pub struct Timing {
     pub active_boundary: usize,
     /// Mean neighbours (fluid and boundary) per fluid particle.
     pub mean_neighbours: f64,
+    /// Heap memory of the simulation, bytes.
+    pub memory: usize,
+    /// Share of the step time of each part, in step order.
+    pub parts: [(&'static str, f64); 7],
 }
 
 impl Timing {
@@ -125,11 +129,15 @@ impl Timing {
 
 /// Times `steps` steps of `sim` (each as long as its own time-step limit allows).
 pub fn time_steps(sim: &mut Simulation, steps: u64) -> anyhow::Result<Timing> {
+    let before = sim.pass_times().parts();
     let t0 = Instant::now();
     for _ in 0..steps {
         sim.step(sprue::math::Real::MAX)?;
     }
     let secs = t0.elapsed().as_secs_f64();
+    let after = sim.pass_times().parts();
+    let parts =
+        std::array::from_fn(|i| (after[i].0, (after[i].1 - before[i].1).as_secs_f64() / secs));
     Ok(Timing {
         steps,
         secs,
@@ -138,19 +146,9 @@ pub fn time_steps(sim: &mut Simulation, steps: u64) -> anyhow::Result<Timing> {
         active_boundary: sim.active_boundary(),
         #[allow(clippy::unnecessary_cast)] // Real is f32 with the f32 feature.
         mean_neighbours: sim.mean_neighbours() as f64,
+        memory: sim.memory_bytes(),
+        parts,
     })
-}
-
-/// Resident memory of this process, bytes (Linux `/proc/self/status`; 0 elsewhere).
-pub fn resident_bytes() -> u64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmRSS:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
-        })
-        .map_or(0, |kb| kb * 1024)
 }
 
 /// Runs `f` on a rayon pool of `threads` threads.

@@ -5,7 +5,7 @@
 //! per particle of every kind (DualSPHysics' count), per neighbour interaction; neighbour pairs
 //! per second; the speed-up from 1 to 2 threads; resident memory per particle.
 
-use super::{resident_bytes, save_json, time_steps, with_threads, Timing};
+use super::{save_json, time_steps, with_threads, Timing};
 use crate::report;
 use sprue::{Scene, Simulation};
 use std::fmt::Write;
@@ -43,8 +43,8 @@ pub fn run(full: bool) -> anyhow::Result<()> {
          {steps} steps after {WARM_UP} warm-up steps from the scene's initial state; f64, \
          h = dx (quintic kernel, support 3 h). ns per particle per step is given per fluid \
          particle and per particle of every kind (fluid + wall + dummy, as DualSPHysics counts); \
-         ns per neighbour = step time / (fluid particles x mean neighbours). Memory: resident \
-         set growth from before the scene is built to after the steps, per particle of every \
+         ns per neighbour = step time / (fluid particles x mean neighbours). Memory: the heap held by \
+         the simulation (particle arrays, step workspace, cell lists), per particle of every \
          kind.\n"
     );
     let _ = writeln!(
@@ -52,23 +52,23 @@ pub fn run(full: bool) -> anyhow::Result<()> {
         "| case | threads | fluid | wall + dummy (with fluid near) | mean neighbours | ms per step | ns / fluid particle / step | ns / particle (all) / step | ns / neighbour | pairs / s | speed-up | memory / particle |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     let mut json = Vec::new();
+    let mut parts = Vec::new();
     for c in CASES {
         let mut one_thread: Option<Timing> = None;
         for threads in [1usize, 2] {
             let overrides: Vec<String> = c.overrides.iter().map(|s| s.to_string()).collect();
             let scene = Scene::load(Path::new(c.file), &overrides)?;
-            let (timing, bytes) = with_threads(threads, || -> anyhow::Result<(Timing, u64)> {
-                let before = resident_bytes();
+            let timing = with_threads(threads, || -> anyhow::Result<Timing> {
                 let mut sim = Simulation::new(scene)?;
                 time_steps(&mut sim, WARM_UP)?;
-                let t = time_steps(&mut sim, steps)?;
-                Ok((t, resident_bytes().saturating_sub(before)))
+                time_steps(&mut sim, steps)
             })??;
             let speedup = one_thread.map_or(1.0, |o| o.ns_per_step() / timing.ns_per_step());
             if threads == 1 {
                 one_thread = Some(timing);
             }
-            let per_particle = bytes as f64 / (timing.fluid + timing.boundary) as f64;
+            let per_particle = timing.memory as f64 / (timing.fluid + timing.boundary) as f64;
+            parts.push((c.label, threads, timing.parts));
             let _ = writeln!(
                 md,
                 "| {} | {threads} | {} | {} ({}) | {:.1} | {:.1} | {:.0} | {:.0} | {:.2} | {:.3e} | {speedup:.2} | {per_particle:.0} B |",
@@ -99,8 +99,23 @@ pub fn run(full: bool) -> anyhow::Result<()> {
                 "ns_per_particle_step_all": timing.ns_per_all(),
                 "ns_per_neighbour": timing.ns_per_neighbour(), "pairs_per_s": timing.pairs_per_s(),
                 "speedup": speedup, "bytes_per_particle": per_particle,
+                "parts": timing.parts.iter().map(|p| serde_json::json!({"part": p.0, "share": p.1})).collect::<Vec<_>>(),
             }));
         }
+    }
+    let _ = writeln!(
+        md,
+        "\nWhere the step's time goes (share of the step time):\n"
+    );
+    let _ = writeln!(
+        md,
+        "| case | threads | {} |\n|---|---|{}",
+        parts[0].2.map(|p| p.0).join(" | "),
+        "---|".repeat(parts[0].2.len())
+    );
+    for (label, threads, p) in &parts {
+        let shares: Vec<String> = p.iter().map(|x| format!("{:.1} %", 100.0 * x.1)).collect();
+        let _ = writeln!(md, "| {label} | {threads} | {} |", shares.join(" | "));
     }
     let _ = writeln!(
         md,
