@@ -1,4 +1,4 @@
-//! `cargo xtask`: the project's own tasks (validation suite; benchmarks and mold generation to come).
+//! `cargo xtask`: the project's own tasks: validation suites, benchmarks, stress sweeps, mold generation.
 //!
 //! Follows rust-analyzer's xtask: arguments parsed by hand, the working directory moved to the
 //! workspace root, one file per subcommand.
@@ -19,8 +19,9 @@ tasks:
   validate [SUITE...] [--full]   run validation suites against closed-form solutions and write
                                  target/validation/<suite>/report.md with SVG plots; exits
                                  non-zero when a case misses its bound.
-                                 suites: poiseuille, filling (default: all)
+                                 suites: poiseuille, filling, drop, jet, dambreak (default: all)
                                  --full  add the fine resolutions (R/dx = 24, 32; dx = 0.25 mm)
+                                 --res=20,40  the drop's resolutions D/dx
   bench [SUITE...] [--full]      benchmarks (they measure, never assert): target/bench/report.md
                                  suites: throughput, savings, precision, mesh (default: all)
                                  --full  longer timings, R/dx up to 32

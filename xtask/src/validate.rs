@@ -86,6 +86,18 @@ const SUITES: &[&str] = &["poiseuille", "filling", "drop", "jet", "dambreak"];
 
 pub fn main(args: &[String]) -> anyhow::Result<()> {
     let full = args.iter().any(|a| a == "--full");
+    // `--res=20,40`: the drop's resolutions D/dx instead of the default ones.
+    let res: Option<Vec<u32>> = match args.iter().find_map(|a| a.strip_prefix("--res=")) {
+        Some(list) => Some(
+            list.split(',')
+                .map(|r| r.trim().parse::<u32>())
+                .collect::<Result<_, _>>()
+                .map_err(|e| {
+                    anyhow::anyhow!("--res={list}: {e}; give whole numbers, e.g. --res=20,40")
+                })?,
+        ),
+        None => None,
+    };
     let mut suites: Vec<&str> = args
         .iter()
         .filter(|a| !a.starts_with("--"))
@@ -99,7 +111,7 @@ pub fn main(args: &[String]) -> anyhow::Result<()> {
         let out = match s {
             "poiseuille" => poiseuille::run(full)?,
             "filling" => filling::run_suite(full)?,
-            "drop" => drop::run_suite(full)?,
+            "drop" => drop::run_suite(full, res.as_deref())?,
             "jet" => jet::run_suite(full)?,
             "dambreak" => dambreak::run_suite(full)?,
             other => anyhow::bail!("unknown suite `{other}`; suites: {}", SUITES.join(", ")),

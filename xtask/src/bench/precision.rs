@@ -7,7 +7,7 @@
 //! Error: the largest L_inf over the frames of the binned axial velocity (validate
 //! poiseuille's measure), in % of the reference's centre velocity; Newtonian start-up
 //! against the Szymanski series at t = 0.05-1 s, Cross against the exact steady profile at
-//! t = 10 s. Work: wall time of the whole run on 2 threads. The f32 runs are a child process
+//! t = 10 s. Work: wall time of the whole run on one thread. The f32 runs are a child process
 //! of this xtask built with `--features f32`.
 
 #![allow(clippy::unnecessary_cast)] // Real -> f64 casts matter with the f32 feature.
@@ -162,7 +162,7 @@ fn measure_f32(case: &str, res: u32, overrides: &[&str]) -> anyhow::Result<Point
         ])
         .args(["bench", "precision-child", case, &res.to_string()])
         .args(overrides)
-        .env("RAYON_NUM_THREADS", "2")
+        .env("RAYON_NUM_THREADS", "1")
         .output()?;
     if !out.status.success() {
         anyhow::bail!(
@@ -204,7 +204,7 @@ pub fn run(full: bool) -> anyhow::Result<()> {
         md,
         "Error: largest L_inf of the binned axial velocity over the frames, % of the centre \
          velocity (Newtonian start-up: 5 frames to t = 1 s against the Szymanski series; Cross: \
-         the steady profile at t = 10 s, R/dx = 8 and 12 unless `--full`). Work: wall time of the run, 2 threads. Bold: on the \
+         the steady profile at t = 10 s, R/dx = 8 and 12 unless `--full`). Work: wall time of the run on one thread (so that a run beside other work still measures its own cost). Bold: on the \
          Pareto front of its case (no variant both faster and more accurate).\n"
     );
     let mut json = Vec::new();
@@ -219,7 +219,7 @@ pub fn run(full: bool) -> anyhow::Result<()> {
                 let p = if v.f32 {
                     measure_f32(case, n, v.overrides)?
                 } else {
-                    super::with_threads(2, || measure(case, n, v.overrides))??
+                    super::with_threads(1, || measure(case, n, v.overrides))??
                 };
                 println!(
                     "metric bench precision case={case} variant={} r_over_dx={n} error_pct={:.3} wall_s={:.2}",

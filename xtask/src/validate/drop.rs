@@ -54,10 +54,14 @@ fn measure(sim: &Simulation, dx: f64) -> Sample {
     )
 }
 
-pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
+pub fn run_suite(full: bool, res: Option<&[u32]>) -> anyhow::Result<Outcome> {
     let mut md = String::from("# Impacting drop (CASES.md case 3)\n\n");
     let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
-    let resolutions: &[u32] = if full { &[20, 40, 80] } else { &[20, 40] };
+    let resolutions: &[u32] = match res {
+        Some(r) => r,
+        None if full => &[20, 40, 80],
+        None => &[20, 40],
+    };
     let variants = [
         ("Newtonian", "molds/drop.json"),
         ("Cross", "molds/drop_cross.json"),
