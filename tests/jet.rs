@@ -42,7 +42,7 @@ fn jet_reaches_the_plate_straight_with_the_mass_it_released() {
     while sim.time() < 0.2 {
         sim.step(sprue::math::Real::MAX)
             .unwrap_or_else(|e| panic!("{e}"));
-        if sim.steps() % 50 == 0 {
+        if sim.steps().is_multiple_of(50) {
             let f = sim.fluid();
             let z = (0..f.len())
                 .filter(|&i| f.kind[i] == kind::FLUID)
