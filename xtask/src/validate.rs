@@ -98,6 +98,20 @@ pub fn main(args: &[String]) -> anyhow::Result<()> {
         ),
         None => None,
     };
+    // `--dx=0.0085` and `--t-end=0.4`: the dam break's spacings and end time.
+    let number = |flag: &str| -> anyhow::Result<Option<f64>> {
+        match args.iter().find_map(|a| a.strip_prefix(flag)) {
+            Some(v) => Ok(Some(
+                v.parse::<f64>()
+                    .map_err(|e| anyhow::anyhow!("{flag}{v}: {e}"))?,
+            )),
+            None => Ok(None),
+        }
+    };
+    let dam = dambreak::Options {
+        dx: number("--dx=")?,
+        t_end: number("--t-end=")?,
+    };
     let mut suites: Vec<&str> = args
         .iter()
         .filter(|a| !a.starts_with("--"))
@@ -113,7 +127,7 @@ pub fn main(args: &[String]) -> anyhow::Result<()> {
             "filling" => filling::run_suite(full)?,
             "drop" => drop::run_suite(full, res.as_deref())?,
             "jet" => jet::run_suite(full)?,
-            "dambreak" => dambreak::run_suite(full)?,
+            "dambreak" => dambreak::run_suite(full, dam)?,
             other => anyhow::bail!("unknown suite `{other}`; suites: {}", SUITES.join(", ")),
         };
         outcomes.push(out);

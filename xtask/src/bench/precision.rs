@@ -48,10 +48,12 @@ const VARIANTS: &[Variant] = &[
         overrides: &["h_over_dx=1.2"],
         f32: false,
     },
+    // A periodic pipe must be two supports long: 1.5 mm at h = 1.5 dx (its wall time is
+    // divided by 1.5, the cost of a pipe being proportional to its length).
     Variant {
         key: "h1.5",
         label: "h = 1.5 dx",
-        overrides: &["h_over_dx=1.5"],
+        overrides: &["h_over_dx=1.5", "geometry.length=1.5e-3"],
         f32: false,
     },
     Variant {
@@ -105,6 +107,10 @@ fn measure(case: &str, res: u32, overrides: &[&str]) -> anyhow::Result<Point> {
         out_dir: None,
         progress: Progress::Quiet,
     };
+    let length = match scene.geometry {
+        sprue::scene::Geometry::Pipe { length, .. } => length as f64,
+        _ => 1e-3,
+    };
     let mut worst: f64 = 0.0;
     let summary = run_scene(scene, &opts, |sim| {
         let t = sim.time() as f64;
@@ -124,9 +130,11 @@ fn measure(case: &str, res: u32, overrides: &[&str]) -> anyhow::Result<Point> {
             worst = worst.max(bin_errors(&bins, scale).0);
         }
     })?;
+    // Wall time per millimetre of pipe.
+    let per_mm = summary.wall_time_s * 1e-3 / length;
     Ok((
         100.0 * worst,
-        summary.wall_time_s,
+        per_mm,
         summary.particles.fluid,
         summary.steps,
     ))
@@ -204,7 +212,7 @@ pub fn run(full: bool) -> anyhow::Result<()> {
         md,
         "Error: largest L_inf of the binned axial velocity over the frames, % of the centre \
          velocity (Newtonian start-up: 5 frames to t = 1 s against the Szymanski series; Cross: \
-         the steady profile at t = 10 s, R/dx = 8 and 12 unless `--full`). Work: wall time of the run on one thread (so that a run beside other work still measures its own cost). Bold: on the \
+         the steady profile at t = 10 s, R/dx = 8 and 12 unless `--full`). Work: wall time of the run on one thread (so that a run beside other work still measures its own cost), per millimetre of pipe. Bold: on the \
          Pareto front of its case (no variant both faster and more accurate).\n"
     );
     let mut json = Vec::new();
@@ -217,9 +225,19 @@ pub fn run(full: bool) -> anyhow::Result<()> {
                 .filter(|&&n| case == "newtonian" || full || n < 16)
             {
                 let p = if v.f32 {
-                    measure_f32(case, n, v.overrides)?
+                    measure_f32(case, n, v.overrides)
                 } else {
-                    super::with_threads(1, || measure(case, n, v.overrides))??
+                    super::with_threads(1, || measure(case, n, v.overrides))?
+                };
+                let p = match p {
+                    Ok(p) => p,
+                    Err(e) => {
+                        println!(
+                            "bench precision: {case} {} at R/dx = {n} failed: {e}",
+                            v.key
+                        );
+                        continue;
+                    }
                 };
                 println!(
                     "metric bench precision case={case} variant={} r_over_dx={n} error_pct={:.3} wall_s={:.2}",
@@ -231,7 +249,7 @@ pub fn run(full: bool) -> anyhow::Result<()> {
         let points: Vec<Point> = rows.iter().map(|r| r.2).collect();
         let _ = writeln!(
             md,
-            "## {case}\n\n| variant | R/dx | fluid | steps | error (%) | wall time (s) |\n|---|---|---|---|---|---|"
+            "## {case}\n\n| variant | R/dx | fluid | steps | error (%) | wall time per mm of pipe (s) |\n|---|---|---|---|---|---|"
         );
         let mut front = Vec::new();
         for (v, n, p) in &rows {
@@ -278,7 +296,10 @@ pub fn run(full: bool) -> anyhow::Result<()> {
         xy(
             &Path::new(OUT).join(&name),
             &format!("{case} pipe flow: error against wall time (R/dx = {res:?})"),
-            ("wall time (s)", "largest L_inf (% of centre velocity)"),
+            (
+                "wall time per mm of pipe (s)",
+                "largest L_inf (% of centre velocity)",
+            ),
             &series,
             true,
         )?;

@@ -18,10 +18,25 @@ use std::path::{Path, PathBuf};
 
 const OUT: &str = "target/validation/dambreak";
 
-pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
+/// What a run of the suite may change: one spacing instead of the default ones, an earlier end.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Options {
+    /// The spacing, m (default 0.017, and 0.0085 with `--full`).
+    pub dx: Option<f64>,
+    /// The end time, s (default the scene's 1.6 s).
+    pub t_end: Option<f64>,
+}
+
+pub fn run_suite(full: bool, opt: Options) -> anyhow::Result<Outcome> {
     let mut md = String::from("# Dam break with a pillar (CASES.md case 7)\n\n");
     let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
-    let dxs: &[f64] = if full { &[0.017, 0.0085] } else { &[0.017] };
+    let dxs: Vec<f64> = match opt.dx {
+        Some(dx) => vec![dx],
+        None if full => vec![0.017, 0.0085],
+        None => vec![0.017],
+    };
+    let t_end = opt.t_end.unwrap_or(1.6);
+    let _ = writeln!(md, "Run to t = {t_end} s.\n");
     let _ = writeln!(
         md,
         "| dx (m) | fluid particles | boundary particles | steps | wall time (s) | ns/particle/step | neighbours | ns per neighbour | front reaches the pillar at (s) |\n|---|---|---|---|---|---|---|---|---|"
@@ -32,7 +47,11 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
     for (i, &dx) in dxs.iter().enumerate() {
         let scene = Scene::load(
             Path::new("molds/dam_break.json"),
-            &[format!("dx={dx:e}"), "output.interval=0.02".into()],
+            &[
+                format!("dx={dx:e}"),
+                format!("t_end={t_end}"),
+                "output.interval=0.02".into(),
+            ],
         )?;
         let out = PathBuf::from(OUT).join(format!("dx_{}", (dx * 1e4).round() as u32));
         let mut front: Vec<(f64, f64)> = Vec::new();
@@ -40,7 +59,11 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
             out_dir: Some(out),
             progress: Progress::Auto,
         };
-        let mut views = SideViews::at(&[0.0, 0.2, 0.4, 0.6, 1.0, 1.6]);
+        let times: Vec<f64> = [0.0, 0.2, 0.4, 0.6, 1.0, 1.6]
+            .into_iter()
+            .filter(|&t| t <= t_end + 1e-9)
+            .collect();
+        let mut views = SideViews::at(&times);
         let summary = run(scene, &opts, |sim| {
             views.offer(sim);
             let x = sim
@@ -80,8 +103,8 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
             summary.wall_time_s, summary.ns_per_particle_step
         );
         checks.push((
-            format!("dx = {dx}: the run reaches t = 1.6 s and the front reaches the pillar"),
-            summary.t_reached >= 1.6 - 1e-9 && reach.is_some(),
+            format!("dx = {dx}: the run reaches t = {t_end} s and the front reaches the pillar"),
+            summary.t_reached >= t_end - 1e-9 && reach.is_some(),
         ));
         series.push(Series {
             label: format!("dx = {dx} m"),

@@ -85,10 +85,10 @@ pub fn run_suite(full: bool, res: Option<&[u32]>) -> anyhow::Result<Outcome> {
                 progress: Progress::Auto,
             };
             let mut views = SideViews::at(&[0.0, 0.01, 0.02, 0.03, 0.04]);
-            let summary = run(scene, &opts, |sim| {
+            let result = run(scene, &opts, |sim| {
                 samples.push(measure(sim, dx));
                 views.offer(sim);
-            })?;
+            });
             let name = format!("side_{}_{res}.svg", label.to_lowercase());
             side_views(
                 &PathBuf::from(OUT).join(&name),
@@ -96,10 +96,23 @@ pub fn run_suite(full: bool, res: Option<&[u32]>) -> anyhow::Result<Outcome> {
                 &views.frames,
                 (-0.03, 0.03),
                 (0.0, 0.025),
-                0.5 * dx,
+                dx,
                 1.2,
             )?;
             side_pictures.push(name);
+            // An unstable run is a failed bound, not the end of the suite.
+            let summary = match result {
+                Ok(s) => s,
+                Err(e) => {
+                    let _ = writeln!(md, "| {label} | {res} | unstable: {e} |||||||");
+                    println!("metric drop fluid={label} res={res} unstable");
+                    checks.push((
+                        format!("{label} at D/dx = {res} runs to tU/D = 2: {e}"),
+                        false,
+                    ));
+                    continue;
+                }
+            };
             let last = *samples.last().expect("frames");
             let lowest = samples.iter().map(|s| s.4).fold(f64::MAX, f64::min);
             let _ = writeln!(

@@ -84,7 +84,7 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
             &views.frames,
             (-0.04, 0.04),
             (0.0, H),
-            0.5 * dx,
+            dx,
             1.5,
         )?;
         let largest = samples.iter().map(|s| s.1).fold(0.0, f64::max);
