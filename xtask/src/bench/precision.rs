@@ -201,28 +201,27 @@ fn pareto(p: &Point, all: &[Point]) -> bool {
 }
 
 pub fn run(full: bool) -> anyhow::Result<()> {
-    let res: &[u32] = if full {
-        &[8, 12, 16, 24, 32]
-    } else {
-        &[8, 12, 16]
-    };
+    // R/dx = 16 and finer cost minutes per run and sit on the error floor of the lattice's
+    // circle (about 1 %, see the README); the Cross case runs 10 s of simulated time.
+    let res: &[u32] = if full { &[8, 12, 16, 24, 32] } else { &[8, 12] };
     let mut md = String::from("# Work against precision (pipe flow)\n\n");
     let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
     let _ = writeln!(
         md,
         "Error: largest L_inf of the binned axial velocity over the frames, % of the centre \
          velocity (Newtonian start-up: 5 frames to t = 1 s against the Szymanski series; Cross: \
-         the steady profile at t = 10 s, R/dx = 8 and 12 unless `--full`). Work: wall time of the run on one thread (so that a run beside other work still measures its own cost), per millimetre of pipe. Bold: on the \
+         the steady profile at t = 10 s; R/dx = 8 and 12, the Cross case at 8, unless `--full`). Work: wall time of the run on one thread (so that a run beside other work still measures its own cost), per millimetre of pipe. Bold: on the \
          Pareto front of its case (no variant both faster and more accurate).\n"
     );
     let mut json = Vec::new();
     for (case, _) in CASES {
         let mut rows: Vec<(&Variant, u32, Point)> = Vec::new();
         for v in VARIANTS {
-            // The Cross case runs 10 s of simulated time: R/dx = 16 and up only with --full.
+            // The Cross case: R/dx = 8 only, up to 16 with --full.
+            let cross_max = if full { 16 } else { 8 };
             for &n in res
                 .iter()
-                .filter(|&&n| case == "newtonian" || full || n < 16)
+                .filter(|&&n| case == "newtonian" || n <= cross_max)
             {
                 let p = if v.f32 {
                     measure_f32(case, n, v.overrides)
