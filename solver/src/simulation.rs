@@ -631,8 +631,8 @@ impl Simulation {
             for c in 0..self.grid.n_cells() {
                 if start[c + 1] > start[c] {
                     let coords = [c % nx, (c / nx) % ny, c / (nx * ny)];
-                    for s in self.grid.stencil(coords).cells() {
-                        near[s as usize] = true;
+                    for &(first, end) in self.grid.stencil(coords).rows() {
+                        near[first as usize..end as usize].fill(true);
                     }
                 }
             }
