@@ -132,15 +132,7 @@ fn force_loop(b: Bencher) {
         tau: &[],
         art: &[],
     };
-    let wall = WallView {
-        pos: &[],
-        p: &[],
-        rho: &[],
-        v_ghost: &[],
-        tau: &[],
-        volume: DX * DX * DX,
-        kind: &[],
-    };
+    let wall = WallView::none();
     let (mut acc, mut drho) = (vec![Vec3::zeros(); n], vec![0.0; n]);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)

@@ -49,25 +49,19 @@ impl QuinticSpline {
         self.sigma * (a2 * a2 * a - 6.0 * b2 * b2 * b + 15.0 * c2 * c2 * c)
     }
 
-    /// `W'(r) = dW/dr`, 1/m^4 (negative inside the support). The pair loop divides it by `r`
-    /// itself, sharing one division with its other reciprocals.
-    #[inline(always)]
-    pub fn dw_dr(&self, r: Real) -> Real {
-        let q = r * self.inv_h;
-        let a = (3.0 - q).max(0.0);
-        let b = (2.0 - q).max(0.0);
-        let c = (1.0 - q).max(0.0);
-        let (a2, b2, c2) = (a * a, b * b, c * c);
-        self.sigma * self.inv_h * (-5.0 * a2 * a2 + 30.0 * b2 * b2 - 75.0 * c2 * c2)
-    }
-
     /// `W'(r) / r`, 1/m^5: the gradient is `grad_a W_ab = x_ab * dw_over_r(r_ab)`.
     ///
     /// Dividing by `r` inside keeps the pair loop free of a square root's reciprocal. Finite for
     /// `r > 0`; callers skip `r = 0` (the gradient vanishes there).
     #[inline(always)]
     pub fn dw_over_r(&self, r: Real) -> Real {
-        self.dw_dr(r) / r
+        let q = r * self.inv_h;
+        let a = (3.0 - q).max(0.0);
+        let b = (2.0 - q).max(0.0);
+        let c = (1.0 - q).max(0.0);
+        let (a2, b2, c2) = (a * a, b * b, c * c);
+        let dwdq = -5.0 * a2 * a2 + 30.0 * b2 * b2 - 75.0 * c2 * c2;
+        self.sigma * self.inv_h * dwdq / r
     }
 }
 

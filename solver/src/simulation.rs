@@ -826,14 +826,7 @@ impl Simulation {
         }
         let t_momentum = clock.elapsed();
         if feat.xsph {
-            let f = passes::xsph::XsphInput {
-                pos: &ws.pos_new,
-                vel: &ws.vel_pred,
-                rho: &ws.rho_pred,
-                mass: &self.fluid.mass,
-                kind: &self.fluid.kind,
-            };
-            passes::xsph::compute(&ctx, &f, scene.xsph, &mut ws.xsph);
+            passes::xsph::compute(&ctx, &fluid, &self.fluid.kind, scene.xsph, &mut ws.xsph);
         }
         let t = &mut self.times;
         t.eos += t_eos;

@@ -93,6 +93,21 @@ pub struct WallView<'a> {
     pub kind: &'a [u8],
 }
 
+impl WallView<'_> {
+    /// No boundary particles (a cloud without walls: tests and benchmarks).
+    pub fn none() -> Self {
+        Self {
+            pos: &[],
+            p: &[],
+            rho: &[],
+            v_ghost: &[],
+            tau: &[],
+            volume: 1.0,
+            kind: &[],
+        }
+    }
+}
+
 /// Small particle clouds for the passes' unit tests.
 #[cfg(test)]
 pub(crate) mod testing {

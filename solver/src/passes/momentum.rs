@@ -54,11 +54,10 @@ pub fn rates<
     let eta2 = 0.01 * k.h() * k.h();
     let (d_lj, r0) = ctx.repulsion;
     let (av_alpha_c, av_beta) = ctx.artificial_viscosity;
-    // Monaghan's Pi_ab for a pair approaching at v_ab . x_ab = vr < 0 (else zero);
-    // `inv_r2e` = 1 / (r^2 + 0.01 h^2).
-    let pi_ab = |vr: Real, inv_r2e: Real, rho_mean: Real| -> Real {
+    // Monaghan's Pi_ab for a pair approaching at v_ab . x_ab = vr < 0 (else zero).
+    let pi_ab = |vr: Real, r2: Real, rho_mean: Real| -> Real {
         if vr < 0.0 {
-            let mu = k.h() * vr * inv_r2e;
+            let mu = k.h() * vr / (r2 + eta2);
             (-av_alpha_c * mu + av_beta * mu * mu) / rho_mean
         } else {
             0.0
@@ -93,18 +92,13 @@ pub fn rates<
                 fluid.pos,
                 r2max,
                 |b, d, r2| {
-                    // One division for 1/r and 1/(r^2 + eta^2): x = 1 / (r (r^2 + eta^2)).
                     let r = r2.sqrt();
-                    let r2e = r2 + eta2;
-                    let x = 1.0 / (r * r2e);
-                    // W'(r) / (r (r^2 + eta^2)), and the gradient factor W'(r) / r.
-                    let fx = k.dw_dr(r) * x;
-                    let f = fx * r2e;
+                    let f = k.dw_over_r(r);
                     let g = d * f;
                     let (m_b, rho_b, p_b) = (fluid.mass[b], fluid.rho[b], fluid.p[b]);
                     let vab = va - fluid.vel[b];
                     if AV {
-                        dv -= g * (m_b * pi_ab(vab.dot(&d), x * r, 0.5 * (rho_a + rho_b)));
+                        dv -= g * (m_b * pi_ab(vab.dot(&d), r2, 0.5 * (rho_a + rho_b)));
                     }
                     if ART {
                         let (inv_wdx, n) = ctx.artificial_stress;
@@ -113,7 +107,7 @@ pub fn rates<
                     }
                     dr += m_b * vab.dot(&g);
                     if DIFFUSION {
-                        let psi = 2.0 * (m_b / rho_b) * (rho_a - rho_b) * r2 * fx;
+                        let psi = 2.0 * (m_b / rho_b) * (rho_a - rho_b) * r2 * f / (r2 + eta2);
                         dr += ctx.density_diffusion * psi;
                     }
                     let pterm = pressure_term(p_b, rho_b);
@@ -122,7 +116,8 @@ pub fn rates<
                         let t = fluid.tau[a] / (rho_a * rho_a) + fluid.tau[b] / (rho_b * rho_b);
                         dv += (t * g) * m_b;
                     } else {
-                        let visc = m_b * (mu_a + fluid.mu[b]) * r2 * fx / (rho_a * rho_b);
+                        let visc =
+                            m_b * (mu_a + fluid.mu[b]) * r2 * f / (rho_a * rho_b * (r2 + eta2));
                         dv += vab * visc;
                     }
                 },
@@ -135,11 +130,7 @@ pub fn rates<
                 wall.pos,
                 r2max,
                 |w, d, r2| {
-                    let r = r2.sqrt();
-                    let r2e = r2 + eta2;
-                    let x = 1.0 / (r * r2e);
-                    let fx = k.dw_dr(r) * x;
-                    let f = fx * r2e;
+                    let f = k.dw_over_r(r2.sqrt());
                     let g = d * f;
                     let (rho_b, p_b) = (wall.rho[w], wall.p[w]);
                     let m_b = rho_b * wall.volume;
@@ -147,7 +138,7 @@ pub fn rates<
                     let pterm = pressure_term(p_b, rho_b);
                     dv -= g * (m_b * pterm);
                     if AV {
-                        dv -= g * (m_b * pi_ab(va.dot(&d), x * r, 0.5 * (rho_a + rho_b)));
+                        dv -= g * (m_b * pi_ab(va.dot(&d), r2, 0.5 * (rho_a + rho_b)));
                     }
                     if d_lj > 0.0 && r2 < r0 * r0 && wall.kind[w] == kind::WALL {
                         let q2 = r0 * r0 / r2;
@@ -158,7 +149,7 @@ pub fn rates<
                         let t = fluid.tau[a] / (rho_a * rho_a) + wall.tau[w] / (rho_b * rho_b);
                         dv += (t * g) * m_b;
                     } else {
-                        let visc = m_b * 2.0 * mu_a * r2 * fx / (rho_a * rho_b);
+                        let visc = m_b * 2.0 * mu_a * r2 * f / (rho_a * rho_b * (r2 + eta2));
                         dv += (va - wall.v_ghost[w]) * visc;
                     }
                 },
@@ -208,15 +199,7 @@ mod tests {
             tau: &tau,
             art: &[],
         };
-        let wall = WallView {
-            pos: &[],
-            p: &[],
-            rho: &[],
-            v_ghost: &[],
-            tau: &[],
-            volume: 1.0,
-            kind: &[],
-        };
+        let wall = WallView::none();
         let mut acc = vec![Vec3::zeros(); n];
         let mut drho = vec![0.0; n];
         rates::<NoWrap, CONSISTENT, STRESS, false, false, false>(

@@ -156,15 +156,7 @@ mod lattice_tests {
             tau: &[],
             art: &[],
         };
-        let wall = WallView {
-            pos: &[],
-            p: &[],
-            rho: &[],
-            v_ghost: &[],
-            tau: &[],
-            volume: 1.0,
-            kind: &[],
-        };
+        let wall = WallView::none();
         let (mut gdot, mut mu) = (vec![0.0; np], vec![0.0; np]);
         let model = ViscosityModel::Newtonian { nu: 1e-3 };
         compute(

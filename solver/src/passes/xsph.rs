@@ -6,35 +6,28 @@
 //! over fluid neighbours (walls do not move); buffer particles of an inflow keep their
 //! prescribed motion, so their correction is zero.
 
-use super::{StepContext, MIN_CHUNK};
+use super::{FluidView, StepContext, MIN_CHUNK};
 use crate::math::{Real, Vec3};
 use crate::neighbors::{for_each_neighbour, Wrap};
 use crate::particles::kind;
 use rayon::prelude::*;
 
-/// The fluid state XSPH reads: cell-sorted positions, velocities, densities, masses, kinds.
-pub struct XsphInput<'a> {
-    /// Positions, m.
-    pub pos: &'a [Vec3],
-    /// Velocities, m/s.
-    pub vel: &'a [Vec3],
-    /// Densities, kg/m^3.
-    pub rho: &'a [Real],
-    /// Masses, kg.
-    pub mass: &'a [Real],
-    /// Particle kinds (buffer particles get no correction).
-    pub kind: &'a [u8],
-}
-
-/// Writes the XSPH velocity correction of every fluid particle into `out`, m/s.
-pub fn compute<W: Wrap>(ctx: &StepContext<'_, W>, f: &XsphInput<'_>, eps: Real, out: &mut [Vec3]) {
+/// Writes the XSPH velocity correction of every fluid particle into `out`, m/s (zero for the
+/// inflow buffer, by `kinds`).
+pub fn compute<W: Wrap>(
+    ctx: &StepContext<'_, W>,
+    f: &FluidView<'_>,
+    kinds: &[u8],
+    eps: Real,
+    out: &mut [Vec3],
+) {
     let k = ctx.kernel;
     let r2max = ctx.support2();
     out.par_iter_mut()
         .enumerate()
         .with_min_len(MIN_CHUNK)
         .for_each(|(a, dv)| {
-            if kind::is_buffer(f.kind[a]) {
+            if kind::is_buffer(kinds[a]) {
                 *dv = Vec3::zeros();
                 return;
             }
@@ -82,20 +75,23 @@ mod tests {
         let (rho, mass, kinds) = (vec![1000.0; n], vec![1000.0; n], vec![0u8; n]);
         let uniform = vec![Vec3::new(1.0, -2.0, 0.5); n];
         let mut out = vec![Vec3::zeros(); n];
-        let input = |vel| XsphInput {
+        let input = |vel| FluidView {
             pos: &cloud.pos,
             vel,
             rho: &rho,
             mass: &mass,
-            kind: &kinds,
+            p: &[],
+            mu: &[],
+            tau: &[],
+            art: &[],
         };
-        compute(&ctx, &input(&uniform), 0.5, &mut out);
+        compute(&ctx, &input(&uniform), &kinds, 0.5, &mut out);
         assert!(out.iter().all(|v| v.norm() < 1e-12));
         let mut seed = 7;
         let noisy: Vec<Vec3> = (0..n)
             .map(|_| Vec3::new(rnd(&mut seed), rnd(&mut seed), rnd(&mut seed)) - Vec3::repeat(0.5))
             .collect();
-        compute(&ctx, &input(&noisy), 0.5, &mut out);
+        compute(&ctx, &input(&noisy), &kinds, 0.5, &mut out);
         let total: Vec3 = out.iter().sum();
         let opposing = noisy.iter().zip(&out).map(|(v, c)| v.dot(c)).sum::<Real>();
         println!(
