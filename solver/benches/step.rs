@@ -67,7 +67,7 @@ fn pairs(c: &Cube) -> usize {
     let r2 = c.kernel.support() * c.kernel.support();
     let mut n = 0;
     for xa in &c.pos {
-        let st = c.grid.stencil(c.grid.coords(xa));
+        let st = c.grid.stencil_around(xa);
         for_each_neighbour(NoWrap, xa, &st, &c.cells.start, &c.pos, r2, |_, _, _| {
             n += 1
         });

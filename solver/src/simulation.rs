@@ -596,7 +596,7 @@ impl Simulation {
         let k = self.kernel;
         let s2 = k.support() * k.support();
         let x = self.fluid.pos[a];
-        let st = self.grid.stencil(self.grid.coords(&x));
+        let st = self.grid.stencil_around(&x);
         let f = &self.fluid;
         let b = &self.boundary;
         let m_wall = self.scene.rho0 * b.volume;
@@ -951,7 +951,7 @@ impl Simulation {
             .into_par_iter()
             .map(|a| {
                 let xa = self.fluid.pos[a];
-                let st = self.grid.stencil(self.grid.coords(&xa));
+                let st = self.grid.stencil_around(&xa);
                 let mut n = 0;
                 for_each_neighbour(
                     wrap,
@@ -1026,7 +1026,7 @@ impl Simulation {
     pub fn fluid_shepard(&self, x: &Vec3) -> Real {
         let k = self.kernel;
         let s2 = k.support() * k.support();
-        let st = self.grid.stencil(self.grid.coords(x));
+        let st = self.grid.stencil_around(x);
         let f = &self.fluid;
         let mut sum = 0.0;
         let mut add = |b: usize, r2: Real| {
@@ -1069,7 +1069,7 @@ impl Simulation {
                     return 0; // released this step, not in the cell list yet: at the gate
                 }
                 let xa = f.pos[a];
-                let st = self.grid.stencil(self.grid.coords(&xa));
+                let st = self.grid.stencil_around(&xa);
                 let mut sum = f.mass[a] / f.rho[a] * k.w(0.0);
                 for_each_neighbour(
                     wrap,

@@ -10,8 +10,17 @@ use rayon::prelude::*;
 /// of the cell-sorted particles.
 pub const REACH: usize = 2;
 
+/// Cells of a stencil along one axis.
+const AXIS_CELLS: usize = 2 * REACH + 1;
+
+/// Rows of a stencil on an unwrapped grid.
+const ROWS: usize = AXIS_CELLS * AXIS_CELLS;
+
+/// Sub-slabs per cell across y and z for the reach table of [`CellGrid::stencil_around`].
+const SUB: usize = 4;
+
 /// Rows in a stencil: (2 REACH + 1)^2, twice over for a wrapped periodic x axis.
-const MAX_ROWS: usize = 2 * (2 * REACH + 1) * (2 * REACH + 1);
+const MAX_ROWS: usize = 2 * AXIS_CELLS * AXIS_CELLS;
 
 /// A uniform grid of cells at least `support / REACH` wide, row-major with x fastest.
 ///
@@ -22,8 +31,13 @@ const MAX_ROWS: usize = 2 * (2 * REACH + 1) * (2 * REACH + 1);
 pub struct CellGrid {
     lo: Vec3,
     inv_cell: Vec3,
+    /// Cell width per axis, `1 / inv_cell`.
+    cell: Vec3,
     dims: [usize; 3],
     periodic: [bool; 3],
+    /// Reach of each stencil row from each sub-slab of a cell ([`reach_table`]); empty on a
+    /// grid with a periodic axis (not trimmed).
+    reach2: Vec<Real>,
 }
 
 /// The cells whose particles can be within one support of a point in a given cell, as runs of
@@ -57,19 +71,29 @@ impl CellGrid {
         let cell = support / REACH as Real;
         for a in 0..3 {
             let len = (hi[a] - lo[a]).max(cell);
-            let n = if periodic[a] {
-                (len / cell).floor().max(1.0) as usize
+            // A periodic axis holds a whole number of cells, at least `cell` wide; a bounded
+            // one cells of exactly `cell`, its last cell reaching past `hi` (cells narrower
+            // than support / REACH would let a stencil miss neighbours near the support).
+            if periodic[a] {
+                let n = (len / cell).floor().max(1.0) as usize;
+                dims[a] = n;
+                inv_cell[a] = n as Real / len;
             } else {
-                (len / cell).ceil().max(1.0) as usize
-            };
-            dims[a] = n;
-            inv_cell[a] = n as Real / len;
+                dims[a] = (len / cell).ceil().max(1.0) as usize;
+                inv_cell[a] = 1.0 / cell;
+            }
         }
         Self {
             lo,
             inv_cell,
+            cell: inv_cell.map(|i| 1.0 / i),
             dims,
             periodic,
+            reach2: if periodic.iter().any(|&p| p) {
+                Vec::new()
+            } else {
+                reach_table(cell, support * support)
+            },
         }
     }
 
@@ -86,8 +110,9 @@ impl CellGrid {
     /// Integer cell coordinates of a point (clamped into the grid).
     #[inline(always)]
     pub fn coords(&self, p: &Vec3) -> [usize; 3] {
+        // Truncating a non-negative value is its floor (and needs no call into libm).
         std::array::from_fn(|a| {
-            let c = ((p[a] - self.lo[a]) * self.inv_cell[a]).floor();
+            let c = (p[a] - self.lo[a]) * self.inv_cell[a];
             (c.max(0.0) as usize).min(self.dims[a] - 1)
         })
     }
@@ -104,36 +129,37 @@ impl CellGrid {
         self.index(self.coords(p))
     }
 
-    /// The neighbouring cells of cell `c` (`REACH` each way), including itself, each listed
-    /// once even where a periodic axis has fewer than `2 REACH + 1` cells.
-    #[inline]
-    pub fn stencil(&self, c: [usize; 3]) -> Stencil {
-        const W: usize = 2 * REACH + 1;
-        // The distinct cell coordinates along axis `a`, in increasing order where unwrapped.
-        let axis = |a: usize| -> ([usize; W], usize) {
-            let (n, i) = (self.dims[a], c[a]);
-            let mut out = [0; W];
-            if self.periodic[a] && n > W {
-                for (d, o) in out.iter_mut().enumerate() {
-                    *o = (i + n + d - REACH) % n;
-                }
-                (out, W)
-            } else if self.periodic[a] {
-                for (d, o) in out.iter_mut().enumerate().take(n) {
-                    *o = d;
-                }
-                (out, n)
-            } else {
-                let lo = i.saturating_sub(REACH);
-                let hi = (i + REACH).min(n - 1);
-                for (d, o) in out.iter_mut().enumerate().take(hi - lo + 1) {
-                    *o = lo + d;
-                }
-                (out, hi - lo + 1)
+    /// The distinct cell coordinates along axis `a` within `REACH` of cell coordinate `i`, in
+    /// increasing order where unwrapped.
+    #[inline(always)]
+    fn axis_cells(&self, a: usize, i: usize) -> ([usize; AXIS_CELLS], usize) {
+        let n = self.dims[a];
+        let mut out = [0; AXIS_CELLS];
+        if self.periodic[a] && n > AXIS_CELLS {
+            for (d, o) in out.iter_mut().enumerate() {
+                *o = (i + n + d - REACH) % n;
             }
-        };
-        // Runs of consecutive x cells.
-        let (xs, nx) = axis(0);
+            (out, AXIS_CELLS)
+        } else if self.periodic[a] {
+            for (d, o) in out.iter_mut().enumerate().take(n) {
+                *o = d;
+            }
+            (out, n)
+        } else {
+            let lo = i.saturating_sub(REACH);
+            let hi = (i + REACH).min(n - 1);
+            for (d, o) in out.iter_mut().enumerate().take(hi - lo + 1) {
+                *o = lo + d;
+            }
+            (out, hi - lo + 1)
+        }
+    }
+
+    /// The runs of consecutive x cells within `REACH` of x cell `i`: one, or two where a
+    /// periodic x axis wraps.
+    #[inline(always)]
+    fn x_runs(&self, i: usize) -> ([(usize, usize); 2], usize) {
+        let (xs, nx) = self.axis_cells(0, i);
         let mut runs = [(0usize, 0usize); 2];
         let mut n_runs = 0;
         for &x in &xs[..nx] {
@@ -145,8 +171,16 @@ impl CellGrid {
                 n_runs += 1;
             }
         }
-        let (ys, ny) = axis(1);
-        let (zs, nz) = axis(2);
+        (runs, n_runs)
+    }
+
+    /// The neighbouring cells of cell `c` (`REACH` each way), including itself, each listed
+    /// once even where a periodic axis has fewer than `2 REACH + 1` cells.
+    #[inline]
+    pub fn stencil(&self, c: [usize; 3]) -> Stencil {
+        let (runs, n_runs) = self.x_runs(c[0]);
+        let (ys, ny) = self.axis_cells(1, c[1]);
+        let (zs, nz) = self.axis_cells(2, c[2]);
         let mut s = Stencil {
             rows: [(0, 0); MAX_ROWS],
             len: 0,
@@ -162,6 +196,85 @@ impl CellGrid {
         }
         s
     }
+
+    /// The stencil of the cell holding `p`, trimmed to the sphere of the grid's support around
+    /// `p`: a row (y, z) is dropped, and the x cells at its ends are, when they lie beyond the
+    /// support from `p`. The cell stencil's 25 rows of 5 cells hold 3.7 times the particles
+    /// of the support sphere; trimmed, 2.8 times (25 % fewer distance tests). Each row's reach
+    /// is looked up for the quarter of the cell p sits in across y and z, so the trimming costs
+    /// a few compares per row; in x it uses p itself. Every particle within the support is
+    /// still listed. Points outside the grid and grids with a periodic axis get the whole
+    /// [`Self::stencil`].
+    #[inline]
+    pub fn stencil_around(&self, p: &Vec3) -> Stencil {
+        let f = (p - self.lo).component_mul(&self.inv_cell);
+        let inside = (0..3).all(|a| f[a] >= 0.0 && f[a] < self.dims[a] as Real);
+        if self.reach2.is_empty() || !inside {
+            return self.stencil(self.coords(p));
+        }
+        let c: [usize; 3] = std::array::from_fn(|a| f[a] as usize);
+        let frac = |a: usize| f[a] - c[a] as Real;
+        let sub = |a: usize| ((frac(a) * SUB as Real) as usize).min(SUB - 1);
+        let reach2 = &self.reach2[(sub(2) * SUB + sub(1)) * ROWS..][..ROWS];
+        // Squared x distances from p to the cells 2 and 1 below its own and 1 and 2 above,
+        // shortened by a millionth of a cell against round-off.
+        let w = self.cell[0];
+        let fx = frac(0);
+        let gx = [fx + 1.0, fx, 1.0 - fx, 2.0 - fx].map(|g| {
+            let g = (g - 1e-6).max(0.0) * w;
+            g * g
+        });
+        let (nx, ny, nz) = (self.dims[0], self.dims[1], self.dims[2]);
+        let mut s = Stencil {
+            rows: [(0, 0); MAX_ROWS],
+            len: 0,
+        };
+        let mut row = 0;
+        for dz in 0..AXIS_CELLS {
+            let z = (c[2] + dz).wrapping_sub(REACH);
+            for dy in 0..AXIS_CELLS {
+                let y = (c[1] + dy).wrapping_sub(REACH);
+                let r2 = reach2[row];
+                row += 1;
+                if y >= ny || z >= nz {
+                    continue;
+                }
+                // Branch-free: end cells out of reach trimmed, the row kept while r2 > 0.
+                let left =
+                    (c[0] + (gx[0] >= r2) as usize + (gx[1] >= r2) as usize).saturating_sub(REACH);
+                let right =
+                    (c[0] + REACH - (gx[3] >= r2) as usize - (gx[2] >= r2) as usize).min(nx - 1);
+                let base = self.index([0, y, z]);
+                s.rows[s.len] = ((base + left) as u32, (base + right + 1) as u32);
+                s.len += (r2 > 0.0) as usize;
+            }
+        }
+        s
+    }
+}
+
+/// For [`CellGrid::stencil_around`]: the support squared less the squared y-z distance from
+/// each of `SUB x SUB` sub-slabs of a cell to each stencil row (negative: out of reach),
+/// row-major over (dz, dy), sub-slab index `sz * SUB + sy`.
+fn reach_table(cell: Real, support2: Real) -> Vec<Real> {
+    let gap = |s: usize, d: usize| -> Real {
+        let (lo, hi) = (s as Real / SUB as Real, (s + 1) as Real / SUB as Real);
+        let d = d as Real - REACH as Real;
+        let g = (d - hi).max(lo - (d + 1.0)).max(0.0);
+        (g - 1e-6).max(0.0) * cell
+    };
+    let mut t = Vec::with_capacity(SUB * SUB * ROWS);
+    for sz in 0..SUB {
+        for sy in 0..SUB {
+            for dz in 0..AXIS_CELLS {
+                for dy in 0..AXIS_CELLS {
+                    let (gy, gz) = (gap(sy, dy), gap(sz, dz));
+                    t.push(support2 - gy * gy - gz * gz);
+                }
+            }
+        }
+    }
+    t
 }
 
 /// Where each cell's particles start in a cell-sorted particle array.
@@ -252,6 +365,27 @@ mod tests {
         c.sort();
         c.dedup();
         assert_eq!(c.len(), 3 * 5 * 5);
+    }
+
+    #[test]
+    fn trimmed_stencil_drops_cells_beyond_the_support() {
+        // Completeness is tested against brute force (neighbors::naive); here, that the
+        // trimming trims: cells listed, averaged over points spread through interior cells.
+        let g = CellGrid::new(Vec3::zeros(), Vec3::repeat(10.0), 1.0, [false; 3]);
+        let (mut full, mut trimmed) = (0usize, 0usize);
+        for i in 0..1000 {
+            let f = i as Real;
+            let p = Vec3::new(
+                3.0 + (f * 0.618).fract() * 4.0,
+                3.0 + (f * 0.414).fract() * 4.0,
+                3.0 + (f * 0.732).fract() * 4.0,
+            );
+            full += g.stencil(g.coords(&p)).cells().count();
+            trimmed += g.stencil_around(&p).cells().count();
+        }
+        let ratio = trimmed as Real / full as Real;
+        println!("trimmed stencil: {ratio:.3} of the cells of the whole one");
+        assert!(ratio < 0.85, "{ratio}");
     }
 
     #[test]

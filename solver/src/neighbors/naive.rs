@@ -17,14 +17,14 @@ fn brute_force(pos: &[Vec3], radius: Real, wrap: MinImage) -> Vec<(usize, usize)
     out
 }
 
-#[test]
-fn grid_search_matches_brute_force_with_periodic_axes() {
-    // A box 5 x 3 x 2.6 supports, periodic in x and z (z has only two cells).
+/// Grid pairs against brute force for 600 random points in `[lo, hi]`, support 1, on a grid
+/// over `grid_hi` (smaller than the box where points lie outside and are clamped).
+fn check(hi: Vec3, grid_hi: Vec3, periodic: [bool; 3]) {
     let support = 1.0;
-    let (lo, hi) = (Vec3::zeros(), Vec3::new(5.0, 3.0, 2.6));
-    let periodic = [true, false, true];
-    let grid = CellGrid::new(lo, hi, support, periodic);
-    let wrap = MinImage::new(Vec3::new(5.0, 0.0, 2.6));
+    let lo = Vec3::zeros();
+    let grid = CellGrid::new(lo, grid_hi, support, periodic);
+    let period = Vec3::from_fn(|a, _| if periodic[a] { hi[a] } else { 0.0 });
+    let wrap = MinImage::new(period);
     let mut seed = 12345u64;
     let mut rnd = move || {
         seed = seed
@@ -33,7 +33,7 @@ fn grid_search_matches_brute_force_with_periodic_axes() {
         ((seed >> 11) as f64 / (1u64 << 53) as f64) as Real
     };
     let mut pos: Vec<Vec3> = (0..600)
-        .map(|_| Vec3::new(5.0 * rnd(), 3.0 * rnd(), 2.6 * rnd()))
+        .map(|_| Vec3::new(hi.x * rnd(), hi.y * rnd(), hi.z * rnd()))
         .collect();
     let mut cells = CellList::default();
     if let Some(perm) = cells.sort(&grid, &pos) {
@@ -41,7 +41,7 @@ fn grid_search_matches_brute_force_with_periodic_axes() {
     }
     let mut found = Vec::new();
     for (a, xa) in pos.iter().enumerate() {
-        let st = grid.stencil(grid.coords(xa));
+        let st = grid.stencil_around(xa);
         for_each_neighbour(
             wrap,
             xa,
@@ -59,5 +59,37 @@ fn grid_search_matches_brute_force_with_periodic_axes() {
         "enough pairs to mean something: {}",
         want.len()
     );
-    assert_eq!(found, want);
+    let missing: Vec<_> = want
+        .iter()
+        .filter(|p| found.binary_search(p).is_err())
+        .collect();
+    let extra: Vec<_> = found
+        .iter()
+        .filter(|p| want.binary_search(p).is_err())
+        .collect();
+    assert!(
+        missing.is_empty() && extra.is_empty() && found.len() == want.len(),
+        "grid {grid_hi:?} periodic {periodic:?}: {} pairs missed (first {:?} at {:?}), {} extra (first {:?})",
+        missing.len(),
+        missing.first(),
+        missing.first().map(|&&(a, b)| (pos[a], pos[b])),
+        extra.len(),
+        extra.first()
+    );
+}
+
+#[test]
+fn grid_search_matches_brute_force_with_periodic_axes() {
+    // A box 5 x 3 x 2.6 supports, periodic in x and z (z has only two cells).
+    let hi = Vec3::new(5.0, 3.0, 2.6);
+    check(hi, hi, [true, false, true]);
+}
+
+#[test]
+fn trimmed_stencil_finds_every_pair_including_clamped_points() {
+    // Not periodic: every axis trimmed; the grid covers only part of the box, so points
+    // beyond it sit in clamped edge cells.
+    let hi = Vec3::new(4.0, 3.5, 3.0);
+    check(hi, hi, [false; 3]);
+    check(hi, Vec3::new(3.0, 2.5, 2.2), [false; 3]);
 }

@@ -133,7 +133,7 @@ pub fn extrapolate_stress<W: Wrap>(
                 return;
             }
             let xw = wall_pos[w];
-            let st = ctx.grid.stencil(ctx.grid.coords(&xw));
+            let st = ctx.grid.stencil_around(&xw);
             let mut s = Mat3::zeros();
             for_each_neighbour(
                 ctx.wrap,

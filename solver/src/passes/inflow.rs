@@ -34,7 +34,7 @@ pub fn extrapolate_pressure<W: Wrap>(
                 return;
             }
             let xa = pos[a];
-            let st = ctx.grid.stencil(ctx.grid.coords(&xa));
+            let st = ctx.grid.stencil_around(&xa);
             let (mut sw, mut spw) = (0.0, 0.0);
             for_each_neighbour(
                 ctx.wrap,

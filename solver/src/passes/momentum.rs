@@ -55,13 +55,10 @@ pub fn rates<
     let (d_lj, r0) = ctx.repulsion;
     let (av_alpha_c, av_beta) = ctx.artificial_viscosity;
     // Monaghan's Pi_ab for a pair approaching at v_ab . x_ab = vr < 0 (else zero).
+    // Branch-free: whether a pair approaches is a coin toss the predictor cannot learn.
     let pi_ab = |vr: Real, r2: Real, rho_mean: Real| -> Real {
-        if vr < 0.0 {
-            let mu = k.h() * vr / (r2 + eta2);
-            (-av_alpha_c * mu + av_beta * mu * mu) / rho_mean
-        } else {
-            0.0
-        }
+        let mu = k.h() * vr.min(0.0) / (r2 + eta2);
+        (-av_alpha_c * mu + av_beta * mu * mu) / rho_mean
     };
     acc.par_iter_mut()
         .zip(drho.par_iter_mut())
@@ -81,7 +78,7 @@ pub fn rates<
                     pa_rho2 + p_b / (rho_b * rho_b)
                 }
             };
-            let st = ctx.grid.stencil(ctx.grid.coords(&xa));
+            let st = ctx.grid.stencil_around(&xa);
             let mut dv = Vec3::zeros();
             let mut dr: Real = 0.0;
             for_each_neighbour(

@@ -48,7 +48,7 @@ pub fn compute<W: Wrap>(
     let strain = |a: usize| -> Mat3 {
         let xa = fluid.pos[a];
         let va = fluid.vel[a];
-        let st = ctx.grid.stencil(ctx.grid.coords(&xa));
+        let st = ctx.grid.stencil_around(&xa);
         let mut l = Mat3::zeros();
         for_each_neighbour(
             ctx.wrap,

@@ -32,7 +32,7 @@ pub fn compute<W: Wrap>(
                 return;
             }
             let (xa, va, rho_a) = (f.pos[a], f.vel[a], f.rho[a]);
-            let st = ctx.grid.stencil(ctx.grid.coords(&xa));
+            let st = ctx.grid.stencil_around(&xa);
             let mut sum = Vec3::zeros();
             for_each_neighbour(
                 ctx.wrap,

@@ -33,7 +33,9 @@ const CASES: &[Case] = &[
 /// Steps before timing (the first steps sort the particles and settle the time step).
 const WARM_UP: u64 = 5;
 
-pub fn run(full: bool) -> anyhow::Result<()> {
+/// `case`: run only the cases whose label contains it; `threads`: only that thread count (for
+/// profiling one configuration; the report then holds only what was run).
+pub fn run(full: bool, case: Option<&str>, threads: Option<usize>) -> anyhow::Result<()> {
     let steps: u64 = if full { 200 } else { 40 };
     let mut md = String::from("# Throughput\n\n");
     let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
@@ -53,9 +55,15 @@ pub fn run(full: bool) -> anyhow::Result<()> {
     );
     let mut json = Vec::new();
     let mut parts = Vec::new();
-    for c in CASES {
+    for c in CASES
+        .iter()
+        .filter(|c| case.is_none_or(|s| c.label.contains(s)))
+    {
         let mut one_thread: Option<Timing> = None;
-        for threads in [1usize, 2] {
+        for threads in [1usize, 2]
+            .into_iter()
+            .filter(|t| threads.is_none_or(|n| n == *t))
+        {
             let overrides: Vec<String> = c.overrides.iter().map(|s| s.to_string()).collect();
             let scene = Scene::load(Path::new(c.file), &overrides)?;
             let timing = with_threads(threads, || -> anyhow::Result<Timing> {
@@ -102,6 +110,13 @@ pub fn run(full: bool) -> anyhow::Result<()> {
                 "parts": timing.parts.iter().map(|p| serde_json::json!({"part": p.0, "share": p.1})).collect::<Vec<_>>(),
             }));
         }
+    }
+    if parts.is_empty() {
+        let labels: Vec<&str> = CASES.iter().map(|c| c.label).collect();
+        anyhow::bail!(
+            "bench throughput: no case matches --case= / --threads=; cases: {}",
+            labels.join("; ")
+        );
     }
     let _ = writeln!(
         md,
