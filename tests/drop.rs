@@ -75,3 +75,43 @@ fn drop_spreads_evenly_and_stays_above_the_plate() {
         "the shear-thinning drop must spread wider: {widths:?}"
     );
 }
+
+/// The low-viscosity drop (nu = 4e-4, Re = 50) at D/dx = 10 within the stress sweep's 5 %
+/// density bound: with walls that may pull on the fluid its film spreading over the plate
+/// stops the run (measured at 11.2 ms); with the wall pressure clamped at zero
+/// (`walls.tension = false`) it runs to tU/D = 2 (measured: 1,665 steps, 6-9 s).
+#[test]
+fn clamping_wall_tension_keeps_the_re_50_drop_stable() {
+    let run = |tension: bool| {
+        let sc = scene(
+            "drop.json",
+            &[
+                "dx=2e-3",
+                "fluid.viscosity.nu=4e-4",
+                "stability.max_density_error=0.05",
+                &format!("walls.tension={tension}"),
+            ],
+        );
+        let mut sim = Simulation::new(sc).unwrap_or_else(|e| panic!("{e}"));
+        while sim.time() < 0.04 {
+            if let Err(e) = sim.step(sprue::math::Real::MAX) {
+                println!("walls.tension = {tension}: {e}");
+                return Err(sim.time());
+            }
+        }
+        println!(
+            "walls.tension = {tension}: {} steps to t = {:.4} s",
+            sim.steps(),
+            sim.time()
+        );
+        Ok(sim.steps())
+    };
+    // For the record (not asserted: a better wall treatment may well make it run through).
+    let pulling = run(true);
+    println!("unclamped: {pulling:?}");
+    let clamped = run(false);
+    assert!(
+        clamped.is_ok(),
+        "the clamped run stopped at t = {clamped:?}"
+    );
+}

@@ -503,6 +503,10 @@ impl Simulation {
         self.stats = stats;
         self.time += dt;
         self.steps += 1;
+        let reinit = self.scene.density_reinit as u64;
+        if reinit > 0 && self.steps % reinit == 0 {
+            self.reinit_density();
+        }
         let t_kick = clock.elapsed();
         // 7. Inflow: buffer particles past the gate face become fluid; new ones are seeded behind.
         self.release_inflow();
@@ -656,6 +660,33 @@ impl Simulation {
     }
 
     /// Evaluates the rates `acc_new`, `drho_new` at (`pos_new`, `vel_pred`, `rho_pred`).
+    /// Replaces the density by its Shepard filter (see [`passes::density_reinit`]), on the
+    /// positions the cell lists were sorted for, those of the step just committed.
+    fn reinit_density(&mut self) {
+        match self.wrap {
+            WrapKind::None => self.reinit_density_with(NoWrap),
+            WrapKind::Periodic(w) => self.reinit_density_with(w),
+        }
+    }
+
+    fn reinit_density_with<W: Wrap>(&mut self, wrap: W) {
+        let ctx = StepContext {
+            kernel: self.kernel,
+            grid: &self.grid,
+            fluid_start: &self.fluid_cells.start,
+            boundary_start: &self.boundary_cells.start,
+            wrap,
+            body_force: Vec3::zeros(),
+            density_diffusion: 0.0,
+            repulsion: (0.0, 0.0),
+            artificial_stress: (0.0, 0),
+            artificial_viscosity: (0.0, 0.0),
+        };
+        let (f, ws) = (&mut self.fluid, &mut self.ws);
+        passes::density_reinit::shepard(&ctx, &f.pos, &f.rho, &f.mass, &f.kind, &mut ws.rho_pred);
+        std::mem::swap(&mut f.rho, &mut ws.rho_pred);
+    }
+
     fn evaluate(&mut self) {
         match self.wrap {
             WrapKind::None => self.evaluate_with(NoWrap),
@@ -732,7 +763,17 @@ impl Simulation {
             };
             let fluid_near = &ws.fluid_near;
             let pos = &self.boundary.pos;
-            boundary::extrapolate(&ctx, &near, fluid_near, pos, &eos, scene.no_slip, out);
+            let p_min = if scene.wall_tension { Real::MIN } else { 0.0 };
+            boundary::extrapolate(
+                &ctx,
+                &near,
+                fluid_near,
+                pos,
+                &eos,
+                scene.no_slip,
+                p_min,
+                out,
+            );
         }
         let wall = WallView {
             pos: &self.boundary.pos,

@@ -102,6 +102,17 @@ fn cases() -> Vec<Case> {
             &o,
             true,
         ));
+        let o = drop(&[
+            format!("fluid.viscosity.nu={nu:e}"),
+            "walls.tension=false".into(),
+        ]);
+        v.push(case(
+            "viscosity, wall pressure clamped at zero (Newtonian drop, D/dx = 10, walls.tension = false)",
+            format!("drop_nu_{nu:e}_no_wall_tension"),
+            "molds/drop.json",
+            &o,
+            true,
+        ));
     }
     for (file, fluid) in [
         ("molds/drop.json", "newtonian"),

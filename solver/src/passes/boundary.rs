@@ -44,7 +44,14 @@ pub struct FluidNear<'a> {
     pub p: &'a [Real],
 }
 
-/// Extrapolates pressure, density and ghost velocity to every boundary particle.
+/// Extrapolates pressure, density and ghost velocity to every boundary particle; the pressure
+/// is kept at or above `p_min` (`Real::MIN`: unclamped; 0: walls never pull on the fluid).
+///
+/// Why a clamp: where a thin film spreads over a wall (a drop's lamella at Re >= 50) its
+/// pressure goes negative, and so does the wall's extrapolated from it; the wall then sucks the
+/// film's lowest layer onto it, against the wall repulsion. Clamped, the Newtonian drop at
+/// nu = 4e-4 (D/dx = 10) ran to its end within 5 % density; unclamped it stopped at 11 ms.
+#[allow(clippy::too_many_arguments)]
 pub fn extrapolate<W: Wrap>(
     ctx: &StepContext<'_, W>,
     fluid: &FluidNear<'_>,
@@ -52,6 +59,7 @@ pub fn extrapolate<W: Wrap>(
     wall_pos: &[Vec3],
     eos: &EquationOfState,
     no_slip: NoSlip,
+    p_min: Real,
     out: WallState<'_>,
 ) {
     let k = ctx.kernel;
@@ -98,7 +106,7 @@ pub fn extrapolate<W: Wrap>(
             );
             *ws = sw;
             if sw > 0.0 {
-                *p = (spw + ctx.body_force.dot(&srx)) / sw;
+                *p = ((spw + ctx.body_force.dot(&srx)) / sw).max(p_min);
                 *rho = eos.density(*p);
                 *vg = match no_slip {
                     NoSlip::Ghost => -svw / sw,

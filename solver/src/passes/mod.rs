@@ -6,6 +6,7 @@
 
 pub mod artificial_stress;
 pub mod boundary;
+pub mod density_reinit;
 pub mod inflow;
 pub mod momentum;
 pub mod velocity_gradient;

@@ -115,6 +115,8 @@ pub struct Scene {
     pub no_slip: NoSlip,
     /// Lennard-Jones repulsion from the wall layer.
     pub wall_repulsion: bool,
+    /// Whether the wall pressure may be negative (false: clamped at zero).
+    pub wall_tension: bool,
     /// Time-step safety factors.
     pub time_step: TimeStepFactors,
     /// Largest `|rho/rho0 - 1|` before the run is stopped as unstable.
@@ -137,6 +139,8 @@ pub struct Scene {
     pub density_diffusion: Real,
     /// XSPH factor epsilon of the drift velocity (0: off).
     pub xsph: Real,
+    /// Steps between Shepard re-initialisations of the density (0: off).
+    pub density_reinit: u32,
     /// Artificial stress against the tensile instability (off: None).
     pub artificial_stress: Option<crate::passes::artificial_stress::ArtificialStress>,
     /// Monaghan's artificial viscosity (alpha, beta) for approaching pairs (off: None).

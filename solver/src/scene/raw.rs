@@ -49,6 +49,8 @@ pub struct RawScene {
     pub artificial_viscosity: Option<RawArtificialViscosity>,
     #[serde(default)]
     pub xsph: f64,
+    #[serde(default)]
+    pub density_reinit: u32,
 }
 
 /// Monaghan's artificial viscosity: Pi_ab = (-alpha c mu_ab + beta mu_ab^2) / rho_mean.
@@ -306,7 +308,7 @@ pub enum NoSlipRaw {
     Zero,
 }
 
-#[derive(Debug, Deserialize, Default)]
+#[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawWalls {
     #[serde(default)]
@@ -314,6 +316,25 @@ pub struct RawWalls {
     /// Lennard-Jones repulsion from the wall layer (D = (2 u_ref)^2, r0 = dx).
     #[serde(default)]
     pub repulsion: bool,
+    /// Whether the walls may pull on the fluid (a negative extrapolated pressure); false
+    /// clamps the wall pressure at zero.
+    #[serde(default = "tension_default")]
+    pub tension: bool,
+}
+
+fn tension_default() -> bool {
+    true
+}
+
+/// A scene without a `walls` object gets the same values as an empty one.
+impl Default for RawWalls {
+    fn default() -> Self {
+        Self {
+            no_slip: NoSlipRaw::default(),
+            repulsion: false,
+            tension: tension_default(),
+        }
+    }
 }
 
 #[derive(Debug, Deserialize)]

@@ -553,6 +553,7 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
     Ok(Scene {
         density_diffusion,
         xsph,
+        density_reinit: raw.density_reinit,
         artificial_stress,
         artificial_viscosity,
         inflow,
@@ -577,6 +578,7 @@ pub(super) fn validate(raw: RawScene, file: &str) -> Result<Scene, SceneError> {
         pressure_form: raw.momentum.pressure,
         viscous_form: raw.momentum.viscosity,
         wall_repulsion: raw.walls.repulsion,
+        wall_tension: raw.walls.tension,
         no_slip: match raw.walls.no_slip {
             NoSlipRaw::Ghost => NoSlip::Ghost,
             NoSlipRaw::Zero => NoSlip::Zero,
