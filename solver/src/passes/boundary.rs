@@ -86,7 +86,7 @@ pub fn extrapolate<W: Wrap>(
                 *vg = Vec3::zeros();
                 return;
             }
-            let st = ctx.grid.stencil(c);
+            let st = ctx.grid.stencil_around(&xw);
             let (mut sw, mut spw) = (0.0, 0.0);
             let (mut srx, mut svw) = (Vec3::zeros(), Vec3::zeros());
             for_each_neighbour(
