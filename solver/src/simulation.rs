@@ -503,12 +503,14 @@ impl Simulation {
         self.stats = stats;
         self.time += dt;
         self.steps += 1;
+        let t_kick = clock.elapsed();
+        // 7. Every `density_reinit` steps, the density's Shepard filter (on the cell lists
+        //    sorted for the positions just committed, so before the inflow adds particles).
         let reinit = self.scene.density_reinit as u64;
         if reinit > 0 && self.steps % reinit == 0 {
             self.reinit_density();
         }
-        let t_kick = clock.elapsed();
-        // 7. Inflow: buffer particles past the gate face become fluid; new ones are seeded behind.
+        // 8. Inflow: buffer particles past the gate face become fluid; new ones are seeded behind.
         self.release_inflow();
         self.update_dt();
         let t = &mut self.times;
@@ -659,7 +661,6 @@ impl Simulation {
         ws.tmp_k = tmp_k;
     }
 
-    /// Evaluates the rates `acc_new`, `drho_new` at (`pos_new`, `vel_pred`, `rho_pred`).
     /// Replaces the density by its Shepard filter (see [`passes::density_reinit`]), on the
     /// positions the cell lists were sorted for, those of the step just committed.
     fn reinit_density(&mut self) {
@@ -670,23 +671,19 @@ impl Simulation {
     }
 
     fn reinit_density_with<W: Wrap>(&mut self, wrap: W) {
-        let ctx = StepContext {
-            kernel: self.kernel,
-            grid: &self.grid,
-            fluid_start: &self.fluid_cells.start,
-            boundary_start: &self.boundary_cells.start,
+        let ctx = StepContext::neighbours_only(
+            self.kernel,
+            &self.grid,
+            &self.fluid_cells.start,
+            &self.boundary_cells.start,
             wrap,
-            body_force: Vec3::zeros(),
-            density_diffusion: 0.0,
-            repulsion: (0.0, 0.0),
-            artificial_stress: (0.0, 0),
-            artificial_viscosity: (0.0, 0.0),
-        };
+        );
         let (f, ws) = (&mut self.fluid, &mut self.ws);
         passes::density_reinit::shepard(&ctx, &f.pos, &f.rho, &f.mass, &f.kind, &mut ws.rho_pred);
         std::mem::swap(&mut f.rho, &mut ws.rho_pred);
     }
 
+    /// Evaluates the rates `acc_new`, `drho_new` at (`pos_new`, `vel_pred`, `rho_pred`).
     fn evaluate(&mut self) {
         match self.wrap {
             WrapKind::None => self.evaluate_with(NoWrap),
@@ -937,16 +934,14 @@ impl Simulation {
     fn refresh_with<W: Wrap>(&mut self, wrap: W) {
         let ws = &mut self.ws;
         let ctx = StepContext {
-            kernel: self.kernel,
-            grid: &self.grid,
-            fluid_start: &self.fluid_cells.start,
-            boundary_start: &self.boundary_cells.start,
-            wrap,
             body_force: self.scene.body_force,
-            density_diffusion: 0.0,
-            repulsion: (0.0, 0.0),
-            artificial_stress: (0.0, 0),
-            artificial_viscosity: (0.0, 0.0),
+            ..StepContext::neighbours_only(
+                self.kernel,
+                &self.grid,
+                &self.fluid_cells.start,
+                &self.boundary_cells.start,
+                wrap,
+            )
         };
         let wall = WallView {
             pos: &self.boundary.pos,

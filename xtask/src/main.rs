@@ -26,10 +26,26 @@ tasks:
   bench [SUITE...] [--full]      benchmarks (they measure, never assert): target/bench/report.md
                                  suites: throughput, savings, precision, mesh (default: all)
                                  --full  longer timings, R/dx up to 32
+                                 --case=dam --threads=2  throughput of one case and thread count
   stress [RUN...]                stability sweeps (CFL, inflow speed, viscosity, artificial terms,
                                  long runs): target/stress/report.md; fails only on a panic or hang
   molds                          regenerate molds/thin_plate.{stl,obj} and molds/z_mold.{stl,obj}
 ";
+
+/// The value of the option `key` (written `--key=`) among `args`, parsed; `None` when absent.
+fn flag<T>(args: &[String], key: &str) -> anyhow::Result<Option<T>>
+where
+    T: std::str::FromStr,
+    T::Err: std::fmt::Display,
+{
+    match args.iter().find_map(|a| a.strip_prefix(key)) {
+        Some(v) => v
+            .parse()
+            .map(Some)
+            .map_err(|e| anyhow::anyhow!("{key}{v}: {e}")),
+        None => Ok(None),
+    }
+}
 
 fn main() -> anyhow::Result<()> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"))

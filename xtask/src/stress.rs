@@ -94,25 +94,26 @@ fn cases() -> Vec<Case> {
         o
     };
     for nu in [4e-3, 4e-4, 4e-5, 4e-6, 1e-6] {
-        let o = drop(&[format!("fluid.viscosity.nu={nu:e}")]);
-        v.push(case(
-            "viscosity (Newtonian drop, D/dx = 10, to tU/D = 2)",
-            format!("drop_nu_{nu:e}"),
-            "molds/drop.json",
-            &o,
-            true,
-        ));
-        let o = drop(&[
-            format!("fluid.viscosity.nu={nu:e}"),
-            "walls.tension=false".into(),
-        ]);
-        v.push(case(
-            "viscosity, wall pressure clamped at zero (Newtonian drop, D/dx = 10, walls.tension = false)",
-            format!("drop_nu_{nu:e}_no_wall_tension"),
-            "molds/drop.json",
-            &o,
-            true,
-        ));
+        for (tension, sweep, suffix) in [
+            (true, "viscosity (Newtonian drop, D/dx = 10, to tU/D = 2)", ""),
+            (
+                false,
+                "viscosity, wall pressure clamped at zero (Newtonian drop, D/dx = 10, walls.tension = false)",
+                "_no_wall_tension",
+            ),
+        ] {
+            let o = drop(&[
+                format!("fluid.viscosity.nu={nu:e}"),
+                format!("walls.tension={tension}"),
+            ]);
+            v.push(case(
+                sweep,
+                format!("drop_nu_{nu:e}{suffix}"),
+                "molds/drop.json",
+                &o,
+                true,
+            ));
+        }
     }
     for (file, fluid) in [
         ("molds/drop.json", "newtonian"),

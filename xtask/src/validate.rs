@@ -99,18 +99,9 @@ pub fn main(args: &[String]) -> anyhow::Result<()> {
         None => None,
     };
     // `--dx=0.0085` and `--t-end=0.4`: the dam break's spacings and end time.
-    let number = |flag: &str| -> anyhow::Result<Option<f64>> {
-        match args.iter().find_map(|a| a.strip_prefix(flag)) {
-            Some(v) => Ok(Some(
-                v.parse::<f64>()
-                    .map_err(|e| anyhow::anyhow!("{flag}{v}: {e}"))?,
-            )),
-            None => Ok(None),
-        }
-    };
     let dam = dambreak::Options {
-        dx: number("--dx=")?,
-        t_end: number("--t-end=")?,
+        dx: crate::flag(args, "--dx=")?,
+        t_end: crate::flag(args, "--t-end=")?,
     };
     let mut suites: Vec<&str> = args
         .iter()

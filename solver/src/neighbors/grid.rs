@@ -20,7 +20,7 @@ const ROWS: usize = AXIS_CELLS * AXIS_CELLS;
 const SUB: usize = 4;
 
 /// Rows in a stencil: (2 REACH + 1)^2, twice over for a wrapped periodic x axis.
-const MAX_ROWS: usize = 2 * AXIS_CELLS * AXIS_CELLS;
+const MAX_ROWS: usize = 2 * ROWS;
 
 /// A uniform grid of cells at least `support / REACH` wide, row-major with x fastest.
 ///
@@ -31,8 +31,6 @@ const MAX_ROWS: usize = 2 * AXIS_CELLS * AXIS_CELLS;
 pub struct CellGrid {
     lo: Vec3,
     inv_cell: Vec3,
-    /// Cell width per axis, `1 / inv_cell`.
-    cell: Vec3,
     dims: [usize; 3],
     periodic: [bool; 3],
     /// Reach of each stencil row from each sub-slab of a cell ([`reach_table`]); empty on a
@@ -86,7 +84,6 @@ impl CellGrid {
         Self {
             lo,
             inv_cell,
-            cell: inv_cell.map(|i| 1.0 / i),
             dims,
             periodic,
             reach2: if periodic.iter().any(|&p| p) {
@@ -129,37 +126,36 @@ impl CellGrid {
         self.index(self.coords(p))
     }
 
-    /// The distinct cell coordinates along axis `a` within `REACH` of cell coordinate `i`, in
-    /// increasing order where unwrapped.
-    #[inline(always)]
-    fn axis_cells(&self, a: usize, i: usize) -> ([usize; AXIS_CELLS], usize) {
-        let n = self.dims[a];
-        let mut out = [0; AXIS_CELLS];
-        if self.periodic[a] && n > AXIS_CELLS {
-            for (d, o) in out.iter_mut().enumerate() {
-                *o = (i + n + d - REACH) % n;
+    /// The neighbouring cells of cell `c` (`REACH` each way), including itself, each listed
+    /// once even where a periodic axis has fewer than `2 REACH + 1` cells.
+    #[inline]
+    pub fn stencil(&self, c: [usize; 3]) -> Stencil {
+        const W: usize = AXIS_CELLS;
+        // The distinct cell coordinates along axis `a`, in increasing order where unwrapped.
+        let axis = |a: usize| -> ([usize; W], usize) {
+            let (n, i) = (self.dims[a], c[a]);
+            let mut out = [0; W];
+            if self.periodic[a] && n > W {
+                for (d, o) in out.iter_mut().enumerate() {
+                    *o = (i + n + d - REACH) % n;
+                }
+                (out, W)
+            } else if self.periodic[a] {
+                for (d, o) in out.iter_mut().enumerate().take(n) {
+                    *o = d;
+                }
+                (out, n)
+            } else {
+                let lo = i.saturating_sub(REACH);
+                let hi = (i + REACH).min(n - 1);
+                for (d, o) in out.iter_mut().enumerate().take(hi - lo + 1) {
+                    *o = lo + d;
+                }
+                (out, hi - lo + 1)
             }
-            (out, AXIS_CELLS)
-        } else if self.periodic[a] {
-            for (d, o) in out.iter_mut().enumerate().take(n) {
-                *o = d;
-            }
-            (out, n)
-        } else {
-            let lo = i.saturating_sub(REACH);
-            let hi = (i + REACH).min(n - 1);
-            for (d, o) in out.iter_mut().enumerate().take(hi - lo + 1) {
-                *o = lo + d;
-            }
-            (out, hi - lo + 1)
-        }
-    }
-
-    /// The runs of consecutive x cells within `REACH` of x cell `i`: one, or two where a
-    /// periodic x axis wraps.
-    #[inline(always)]
-    fn x_runs(&self, i: usize) -> ([(usize, usize); 2], usize) {
-        let (xs, nx) = self.axis_cells(0, i);
+        };
+        // Runs of consecutive x cells.
+        let (xs, nx) = axis(0);
         let mut runs = [(0usize, 0usize); 2];
         let mut n_runs = 0;
         for &x in &xs[..nx] {
@@ -171,16 +167,8 @@ impl CellGrid {
                 n_runs += 1;
             }
         }
-        (runs, n_runs)
-    }
-
-    /// The neighbouring cells of cell `c` (`REACH` each way), including itself, each listed
-    /// once even where a periodic axis has fewer than `2 REACH + 1` cells.
-    #[inline]
-    pub fn stencil(&self, c: [usize; 3]) -> Stencil {
-        let (runs, n_runs) = self.x_runs(c[0]);
-        let (ys, ny) = self.axis_cells(1, c[1]);
-        let (zs, nz) = self.axis_cells(2, c[2]);
+        let (ys, ny) = axis(1);
+        let (zs, nz) = axis(2);
         let mut s = Stencil {
             rows: [(0, 0); MAX_ROWS],
             len: 0,
@@ -218,7 +206,7 @@ impl CellGrid {
         let reach2 = &self.reach2[(sub(2) * SUB + sub(1)) * ROWS..][..ROWS];
         // Squared x distances from p to the cells 2 and 1 below its own and 1 and 2 above,
         // shortened by a millionth of a cell against round-off.
-        let w = self.cell[0];
+        let w = 1.0 / self.inv_cell[0];
         let fx = frac(0);
         let gx = [fx + 1.0, fx, 1.0 - fx, 2.0 - fx].map(|g| {
             let g = (g - 1e-6).max(0.0) * w;

@@ -45,7 +45,30 @@ pub struct StepContext<'a, W: Wrap> {
     pub artificial_viscosity: (Real, Real),
 }
 
-impl<W: Wrap> StepContext<'_, W> {
+impl<'a, W: Wrap> StepContext<'a, W> {
+    /// A context for the passes that need only the kernel and the neighbours (a Shepard sum, a
+    /// density filter, the wall state outside a step): no body force, every optional term off.
+    pub fn neighbours_only(
+        kernel: QuinticSpline,
+        grid: &'a CellGrid,
+        fluid_start: &'a [u32],
+        boundary_start: &'a [u32],
+        wrap: W,
+    ) -> Self {
+        Self {
+            kernel,
+            grid,
+            fluid_start,
+            boundary_start,
+            wrap,
+            body_force: Vec3::zeros(),
+            density_diffusion: 0.0,
+            repulsion: (0.0, 0.0),
+            artificial_stress: (0.0, 0),
+            artificial_viscosity: (0.0, 0.0),
+        }
+    }
+
     /// Square of the kernel support.
     #[inline(always)]
     pub fn support2(&self) -> Real {
@@ -144,18 +167,13 @@ pub(crate) mod testing {
 
         /// A step context over this cloud (no walls, no body force, options off).
         pub fn context(&self, h: Real) -> super::StepContext<'_, crate::neighbors::NoWrap> {
-            super::StepContext {
-                kernel: crate::kernel::QuinticSpline::new(h),
-                grid: &self.grid,
-                fluid_start: &self.cells.start,
-                boundary_start: &self.no_boundary,
-                wrap: crate::neighbors::NoWrap,
-                body_force: Vec3::zeros(),
-                density_diffusion: 0.0,
-                repulsion: (0.0, 0.0),
-                artificial_stress: (0.0, 0),
-                artificial_viscosity: (0.0, 0.0),
-            }
+            super::StepContext::neighbours_only(
+                crate::kernel::QuinticSpline::new(h),
+                &self.grid,
+                &self.cells.start,
+                &self.no_boundary,
+                crate::neighbors::NoWrap,
+            )
         }
     }
 

@@ -35,18 +35,9 @@ pub fn main(args: &[String]) -> anyhow::Result<()> {
     for s in suites {
         match s {
             "throughput" => {
-                let opt = |key: &str| {
-                    args.iter()
-                        .find_map(|a| a.strip_prefix(key))
-                        .map(str::to_string)
-                };
-                let threads = match opt("--threads=") {
-                    Some(t) => Some(t.parse().map_err(|_| {
-                        anyhow::anyhow!("--threads={t}: expected a thread count (1 or 2)")
-                    })?),
-                    None => None,
-                };
-                throughput::run(full, opt("--case=").as_deref(), threads)?
+                let case: Option<String> = crate::flag(args, "--case=")?;
+                let threads = crate::flag(args, "--threads=")?;
+                throughput::run(full, case.as_deref(), threads)?
             }
             "savings" => savings::run()?,
             "precision" => precision::run(full)?,
