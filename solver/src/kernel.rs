@@ -4,7 +4,8 @@
 //! positive, with the exact 3D constant `s = 1 / (120 pi h^3)`. The constant `3 / (359 pi h^3)`
 //! found in many codes is 0.28 % too large (METHOD.md section 2).
 
-use crate::math::{Lanes, Real};
+use crate::lanes::Lanes;
+use crate::math::Real;
 
 /// The quintic spline for one smoothing length, with its constants precomputed.
 #[derive(Clone, Copy, Debug)]

@@ -16,6 +16,7 @@ pub mod fill;
 pub mod integrate;
 pub mod io;
 pub mod kernel;
+pub mod lanes;
 pub mod material;
 pub mod math;
 mod mesh_command;

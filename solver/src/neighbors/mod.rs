@@ -1,5 +1,6 @@
 //! Neighbour search: a uniform cell grid with particles sorted by cell.
 
+mod avx2;
 mod grid;
 #[cfg(test)]
 mod naive;

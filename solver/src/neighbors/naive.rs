@@ -1,6 +1,9 @@
 //! O(N^2) neighbour search, the reference the grid search is tested against.
 
-use super::{for_each_neighbour, CellGrid, CellList, MinImage, Wrap};
+use super::{
+    for_each_neighbour, for_each_neighbour_batch, CellGrid, CellList, MinImage, NoWrap, Wrap,
+};
+use crate::lanes::{with_best_simd, Simd, LANES};
 use crate::math::{Real, Vec3};
 
 /// All pairs (a, b), a != b, within `radius`, with minimum-image wrapping.
@@ -54,6 +57,34 @@ fn check(hi: Vec3, grid_hi: Vec3, periodic: [bool; 3]) {
     }
     found.sort();
     let want = brute_force(&pos, support, wrap);
+    if !periodic.contains(&true) {
+        // The batched scan, scalar and (where the CPU has it) AVX2: the same pairs, the
+        // exact displacements, and padding beyond the support.
+        let batched = |simd: Simd| {
+            let mut out = Vec::new();
+            for (a, xa) in pos.iter().enumerate() {
+                let st = grid.stencil_around(xa);
+                let (start, r2) = (&cells.start, support * support);
+                for_each_neighbour_batch(simd, NoWrap, xa, &st, start, &pos, r2, 7, |batch| {
+                    for (ib, d) in batch.lanes() {
+                        for l in 0..LANES {
+                            let d = Vec3::new(d[0].0[l], d[1].0[l], d[2].0[l]);
+                            if d.norm_squared() < r2 {
+                                assert_eq!(d, xa - pos[ib[l]], "displacement of ({a}, {})", ib[l]);
+                                out.push((a, ib[l]));
+                            } else {
+                                assert_eq!((ib[l], d.x), (7, 2.0 * support), "padding");
+                            }
+                        }
+                    }
+                });
+            }
+            out.sort();
+            out
+        };
+        assert_eq!(batched(Simd::BASELINE), want, "scalar batches");
+        assert_eq!(with_best_simd(batched), want, "batches with the best SIMD");
+    }
     assert!(
         want.len() > 5000,
         "enough pairs to mean something: {}",

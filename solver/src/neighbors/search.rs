@@ -1,11 +1,15 @@
 //! The pair loop over a particle's neighbours, and periodic minimum-image displacement.
 
 use super::Stencil;
-use crate::math::{Lanes, Real, Vec3, LANES};
+use crate::lanes::{Lanes, Simd, LANES};
+use crate::math::{Real, Vec3};
 
 /// How a pair displacement `x_a - x_b` is wrapped: chosen per scene, resolved at compile time
 /// so that a scene without periodic axes pays nothing for them.
 pub trait Wrap: Copy + Send + Sync {
+    /// Whether `apply` returns its argument (no periodic axis): the SIMD scan handles only this.
+    const IDENTITY: bool = false;
+
     /// The displacement to use for the pair.
     fn apply(&self, d: Vec3) -> Vec3;
 }
@@ -15,6 +19,8 @@ pub trait Wrap: Copy + Send + Sync {
 pub struct NoWrap;
 
 impl Wrap for NoWrap {
+    const IDENTITY: bool = true;
+
     #[inline(always)]
     fn apply(&self, d: Vec3) -> Vec3 {
         d
@@ -80,13 +86,17 @@ pub fn for_each_neighbour<W: Wrap, F: FnMut(usize, Vec3, Real)>(
 /// candidates at h = dx, the whole stencil about 300 for 110 neighbours.
 pub const BATCH: usize = 96;
 
+/// Slots in a batch: [`BATCH`] and the slack of the SIMD scan's last store of four.
+const SLOTS: usize = BATCH + LANES - 1;
+
 /// Neighbours of one particle, a batch at a time: indices and displacements `x_a - x_b`,
 /// padded to a whole number of [`LANES`].
 pub struct NeighbourBatch {
-    /// Index of each neighbour in the cell-sorted arrays.
-    index: [u32; BATCH],
+    /// Index of each neighbour in the cell-sorted arrays (with slack for the SIMD scan's
+    /// stores of four).
+    index: [u32; SLOTS],
     /// Its displacement `x_a - x_b`, one array per axis (x, y, z), m.
-    disp: [[Real; BATCH]; 3],
+    disp: [[Real; SLOTS]; 3],
     /// Neighbours in the batch rounded up to whole lanes: the slots past the neighbours hold
     /// the padding.
     padded: usize,
@@ -113,10 +123,12 @@ impl NeighbourBatch {
 /// The scan writes each candidate and advances by whether it is a neighbour: no branch on the
 /// distance test (about one candidate in three passes it, at random: a branch the predictor
 /// cannot learn). Storing only the index and recomputing the displacement in the pair loop
-/// measured 5-10 % slower.
+/// measured 5-10 % slower. Where `simd` allows AVX2 and no axis is periodic, the scan takes
+/// four candidates at a time ([`super::avx2`]).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn for_each_neighbour_batch<W: Wrap, F: FnMut(&NeighbourBatch)>(
+    simd: Simd,
     wrap: W,
     xa: &Vec3,
     stencil: &Stencil,
@@ -128,8 +140,8 @@ pub fn for_each_neighbour_batch<W: Wrap, F: FnMut(&NeighbourBatch)>(
 ) {
     let far = 2.0 * r2max.sqrt();
     let mut batch = NeighbourBatch {
-        index: [pad; BATCH],
-        disp: [[far; BATCH], [0.0; BATCH], [0.0; BATCH]],
+        index: [pad; SLOTS],
+        disp: [[far; SLOTS], [0.0; SLOTS], [0.0; SLOTS]],
         padded: 0,
     };
     // Pads the first `n` slots to whole lanes and hands the batch to `f`.
@@ -156,7 +168,17 @@ pub fn for_each_neighbour_batch<W: Wrap, F: FnMut(&NeighbourBatch)>(
                 n = 0;
             }
             let take = (e - s).min(BATCH - n);
-            for (j, xb) in pos[s..s + take].iter().enumerate() {
+            #[allow(unused_mut)]
+            let mut scanned = 0;
+            #[cfg(all(target_arch = "x86_64", not(feature = "f32")))]
+            if simd.avx2() && W::IDENTITY {
+                let (index, disp) = (&mut batch.index, &mut batch.disp);
+                // SAFETY: `simd` says this runs in the AVX2 copy; n + take <= BATCH.
+                (n, scanned) =
+                    unsafe { super::avx2::scan(xa, pos, s, take, r2max, index, disp, n) };
+            }
+            for (j, xb) in pos[s + scanned..s + take].iter().enumerate() {
+                let j = j + scanned;
                 let d = wrap.apply(xa - xb);
                 let r2 = d.norm_squared();
                 batch.index[n] = (s + j) as u32;

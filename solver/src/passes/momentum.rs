@@ -22,11 +22,11 @@
 //! The forms are compile-time parameters, so a pair pays only for the terms its scene uses.
 
 use super::{FluidView, StepContext, WallView, MIN_CHUNK};
-use crate::math::{gather, gather_vec, Lanes, Real, Vec3};
+use crate::lanes::{gather, gather_vec, with_best_simd, Lanes, Simd};
+use crate::math::{Real, Vec3};
 use crate::neighbors::{for_each_neighbour, for_each_neighbour_batch, Stencil, Wrap};
 use crate::particles::kind;
 use rayon::prelude::*;
-use wide::CmpLt;
 
 /// Computes `dv/dt` and `d rho/dt` of every fluid particle.
 ///
@@ -50,6 +50,39 @@ pub fn rates<
     acc: &mut [Vec3],
     drho: &mut [Real],
 ) {
+    acc.par_iter_mut()
+        .zip(drho.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_CHUNK)
+        .for_each(|(a, (acc_a, drho_a))| {
+            // The whole particle is compiled twice, for AVX2 and the baseline.
+            (*acc_a, *drho_a) = with_best_simd(
+                #[inline(always)]
+                |simd| {
+                    particle_rates::<W, CONSISTENT, STRESS, DIFFUSION, ART, AV>(
+                        simd, ctx, fluid, wall, a,
+                    )
+                },
+            )
+        });
+}
+
+/// `dv/dt` and `d rho/dt` of fluid particle `a`, as [`rates`] describes.
+#[inline(always)]
+fn particle_rates<
+    W: Wrap,
+    const CONSISTENT: bool,
+    const STRESS: bool,
+    const DIFFUSION: bool,
+    const ART: bool,
+    const AV: bool,
+>(
+    simd: Simd,
+    ctx: &StepContext<'_, W>,
+    fluid: &FluidView<'_>,
+    wall: &WallView<'_>,
+    a: usize,
+) -> (Vec3, Real) {
     let k = ctx.kernel;
     let r2max = ctx.support2();
     let eta2 = 0.01 * k.h() * k.h();
@@ -61,110 +94,100 @@ pub fn rates<
         let mu = k.h() * vr.min(0.0) / (r2 + eta2);
         (-av_alpha_c * mu + av_beta * mu * mu) / rho_mean
     };
-    acc.par_iter_mut()
-        .zip(drho.par_iter_mut())
-        .enumerate()
-        .with_min_len(MIN_CHUNK)
-        .for_each(|(a, (acc_a, drho_a))| {
-            let xa = fluid.pos[a];
-            let va = fluid.vel[a];
-            let (rho_a, p_a) = (fluid.rho[a], fluid.p[a]);
-            let mu_a = fluid.mu[a];
-            let pa_rho2 = p_a / (rho_a * rho_a);
-            // Pressure factor of a pair, the same for fluid and wall neighbours.
-            let pressure_term = |p_b: Real, rho_b: Real| {
-                if CONSISTENT {
-                    (p_b - p_a) / (rho_a * rho_b)
-                } else {
-                    pa_rho2 + p_b / (rho_b * rho_b)
+    let xa = fluid.pos[a];
+    let va = fluid.vel[a];
+    let (rho_a, p_a) = (fluid.rho[a], fluid.p[a]);
+    let mu_a = fluid.mu[a];
+    let pa_rho2 = p_a / (rho_a * rho_a);
+    // Pressure factor of a pair, the same for fluid and wall neighbours.
+    let pressure_term = |p_b: Real, rho_b: Real| {
+        if CONSISTENT {
+            (p_b - p_a) / (rho_a * rho_b)
+        } else {
+            pa_rho2 + p_b / (rho_b * rho_b)
+        }
+    };
+    let st = ctx.grid.stencil_around(&xa);
+    let mut dv = Vec3::zeros();
+    let mut dr: Real = 0.0;
+    if STRESS || ART {
+        for_each_neighbour(
+            ctx.wrap,
+            &xa,
+            &st,
+            ctx.fluid_start,
+            fluid.pos,
+            r2max,
+            |b, d, r2| {
+                let r = r2.sqrt();
+                let f = k.dw_over_r(r);
+                let g = d * f;
+                let (m_b, rho_b, p_b) = (fluid.mass[b], fluid.rho[b], fluid.p[b]);
+                let vab = va - fluid.vel[b];
+                if AV {
+                    dv -= g * (m_b * pi_ab(vab.dot(&d), r2, 0.5 * (rho_a + rho_b)));
                 }
-            };
-            let st = ctx.grid.stencil_around(&xa);
-            let mut dv = Vec3::zeros();
-            let mut dr: Real = 0.0;
-            if STRESS || ART {
-                for_each_neighbour(
-                    ctx.wrap,
-                    &xa,
-                    &st,
-                    ctx.fluid_start,
-                    fluid.pos,
-                    r2max,
-                    |b, d, r2| {
-                        let r = r2.sqrt();
-                        let f = k.dw_over_r(r);
-                        let g = d * f;
-                        let (m_b, rho_b, p_b) = (fluid.mass[b], fluid.rho[b], fluid.p[b]);
-                        let vab = va - fluid.vel[b];
-                        if AV {
-                            dv -= g * (m_b * pi_ab(vab.dot(&d), r2, 0.5 * (rho_a + rho_b)));
-                        }
-                        if ART {
-                            let (inv_wdx, n) = ctx.artificial_stress;
-                            let fab = pow_small(k.w(r) * inv_wdx, n);
-                            dv += ((fluid.art[a] + fluid.art[b]) * g) * (m_b * fab);
-                        }
-                        dr += m_b * vab.dot(&g);
-                        if DIFFUSION {
-                            let psi = 2.0 * (m_b / rho_b) * (rho_a - rho_b) * r2 * f / (r2 + eta2);
-                            dr += ctx.density_diffusion * psi;
-                        }
-                        let pterm = pressure_term(p_b, rho_b);
-                        dv -= g * (m_b * pterm);
-                        if STRESS {
-                            let t = fluid.tau[a] / (rho_a * rho_a) + fluid.tau[b] / (rho_b * rho_b);
-                            dv += (t * g) * m_b;
-                        } else {
-                            let visc =
-                                m_b * (mu_a + fluid.mu[b]) * r2 * f / (rho_a * rho_b * (r2 + eta2));
-                            dv += vab * visc;
-                        }
-                    },
-                );
-            }
-            // The Morris-form sums in lanes, fluid and wall neighbours into the same lanes.
-            let mut lanes = LaneSums::new(ctx, fluid, a);
-            if !(STRESS || ART) {
-                fluid_pairs_in_lanes::<W, CONSISTENT, DIFFUSION, AV>(
-                    ctx, fluid, a, &st, &mut lanes,
-                );
-            }
-            // The stress form's wall terms stay scalar (the extrapolated wall stress).
-            if STRESS {
-                for_each_neighbour(
-                    ctx.wrap,
-                    &xa,
-                    &st,
-                    ctx.boundary_start,
-                    wall.pos,
-                    r2max,
-                    |w, d, r2| {
-                        let f = k.dw_over_r(r2.sqrt());
-                        let g = d * f;
-                        let (rho_b, p_b) = (wall.rho[w], wall.p[w]);
-                        let m_b = rho_b * wall.volume;
-                        dr += m_b * va.dot(&g);
-                        let pterm = pressure_term(p_b, rho_b);
-                        dv -= g * (m_b * pterm);
-                        if AV {
-                            dv -= g * (m_b * pi_ab(va.dot(&d), r2, 0.5 * (rho_a + rho_b)));
-                        }
-                        if d_lj > 0.0 && r2 < r0 * r0 && wall.kind[w] == kind::WALL {
-                            let q2 = r0 * r0 / r2;
-                            let q4 = q2 * q2;
-                            dv += d * (d_lj * (q4 * q4 * q4 - q4) / r2);
-                        }
-                        let t = fluid.tau[a] / (rho_a * rho_a) + wall.tau[w] / (rho_b * rho_b);
-                        dv += (t * g) * m_b;
-                    },
-                );
-            } else {
-                wall_pairs_in_lanes::<W, CONSISTENT, AV>(ctx, fluid, wall, a, &st, &mut lanes);
-            }
-            let (lane_dv, lane_dr) = lanes.total();
-            *acc_a = dv + lane_dv + ctx.body_force;
-            *drho_a = dr + lane_dr;
-        });
+                if ART {
+                    let (inv_wdx, n) = ctx.artificial_stress;
+                    let fab = pow_small(k.w(r) * inv_wdx, n);
+                    dv += ((fluid.art[a] + fluid.art[b]) * g) * (m_b * fab);
+                }
+                dr += m_b * vab.dot(&g);
+                if DIFFUSION {
+                    let psi = 2.0 * (m_b / rho_b) * (rho_a - rho_b) * r2 * f / (r2 + eta2);
+                    dr += ctx.density_diffusion * psi;
+                }
+                let pterm = pressure_term(p_b, rho_b);
+                dv -= g * (m_b * pterm);
+                if STRESS {
+                    let t = fluid.tau[a] / (rho_a * rho_a) + fluid.tau[b] / (rho_b * rho_b);
+                    dv += (t * g) * m_b;
+                } else {
+                    let visc = m_b * (mu_a + fluid.mu[b]) * r2 * f / (rho_a * rho_b * (r2 + eta2));
+                    dv += vab * visc;
+                }
+            },
+        );
+    }
+    // The Morris-form sums in lanes, fluid and wall neighbours into the same lanes.
+    let mut lanes = LaneSums::new(ctx, fluid, a);
+    if !(STRESS || ART) {
+        fluid_pairs_in_lanes::<W, CONSISTENT, DIFFUSION, AV>(simd, ctx, fluid, a, &st, &mut lanes);
+    }
+    // The stress form's wall terms stay scalar (the extrapolated wall stress).
+    if STRESS {
+        for_each_neighbour(
+            ctx.wrap,
+            &xa,
+            &st,
+            ctx.boundary_start,
+            wall.pos,
+            r2max,
+            |w, d, r2| {
+                let f = k.dw_over_r(r2.sqrt());
+                let g = d * f;
+                let (rho_b, p_b) = (wall.rho[w], wall.p[w]);
+                let m_b = rho_b * wall.volume;
+                dr += m_b * va.dot(&g);
+                let pterm = pressure_term(p_b, rho_b);
+                dv -= g * (m_b * pterm);
+                if AV {
+                    dv -= g * (m_b * pi_ab(va.dot(&d), r2, 0.5 * (rho_a + rho_b)));
+                }
+                if d_lj > 0.0 && r2 < r0 * r0 && wall.kind[w] == kind::WALL {
+                    let q2 = r0 * r0 / r2;
+                    let q4 = q2 * q2;
+                    dv += d * (d_lj * (q4 * q4 * q4 - q4) / r2);
+                }
+                let t = fluid.tau[a] / (rho_a * rho_a) + wall.tau[w] / (rho_b * rho_b);
+                dv += (t * g) * m_b;
+            },
+        );
+    } else {
+        wall_pairs_in_lanes::<W, CONSISTENT, AV>(simd, ctx, fluid, wall, a, &st, &mut lanes);
+    }
+    let (lane_dv, lane_dr) = lanes.total();
+    (dv + lane_dv + ctx.body_force, dr + lane_dr)
 }
 
 /// Adds particle `a`'s fluid-neighbour terms (momentum without the body force, continuity) for
@@ -173,6 +196,7 @@ pub fn rates<
 /// order of addition).
 #[inline(always)]
 fn fluid_pairs_in_lanes<W: Wrap, const CONSISTENT: bool, const DIFFUSION: bool, const AV: bool>(
+    simd: Simd,
     ctx: &StepContext<'_, W>,
     fluid: &FluidView<'_>,
     a: usize,
@@ -180,23 +204,35 @@ fn fluid_pairs_in_lanes<W: Wrap, const CONSISTENT: bool, const DIFFUSION: bool, 
     sum: &mut LaneSums,
 ) {
     let (xa, start, pos, r2max) = (&fluid.pos[a], ctx.fluid_start, fluid.pos, ctx.support2());
-    for_each_neighbour_batch(ctx.wrap, xa, st, start, pos, r2max, a as u32, |batch| {
-        for (ib, d) in batch.lanes() {
-            let vb = gather_vec(&ib, fluid.vel);
-            let vab = [0, 1, 2].map(|c| sum.va[c] - vb[c]);
-            let mu_sum = sum.mu_a + gather(&ib, |b| fluid.mu[b]);
-            let m_b = gather(&ib, |b| fluid.mass[b]);
-            let rho_b = gather(&ib, |b| fluid.rho[b]);
-            let p_b = gather(&ib, |b| fluid.p[b]);
-            sum.add::<CONSISTENT, DIFFUSION, AV>(d, vab, vab, m_b, rho_b, p_b, mu_sum);
-        }
-    });
+    for_each_neighbour_batch(
+        simd,
+        ctx.wrap,
+        xa,
+        st,
+        start,
+        pos,
+        r2max,
+        a as u32,
+        #[inline(always)]
+        |batch| {
+            for (ib, d) in batch.lanes() {
+                let vb = gather_vec(&ib, fluid.vel);
+                let vab = [0, 1, 2].map(|c| sum.va[c] - vb[c]);
+                let mu_sum = sum.mu_a + gather(&ib, |b| fluid.mu[b]);
+                let m_b = gather(&ib, |b| fluid.mass[b]);
+                let rho_b = gather(&ib, |b| fluid.rho[b]);
+                let p_b = gather(&ib, |b| fluid.p[b]);
+                sum.add::<CONSISTENT, DIFFUSION, AV>(d, vab, vab, m_b, rho_b, p_b, mu_sum);
+            }
+        },
+    );
 }
 
 /// Adds particle `a`'s wall-neighbour terms (no stress form) to `sum`, four at a time: as the scalar
 /// wall pair function of [`rates`] with the Morris term, lane by lane.
 #[inline(always)]
 fn wall_pairs_in_lanes<W: Wrap, const CONSISTENT: bool, const AV: bool>(
+    simd: Simd,
     ctx: &StepContext<'_, W>,
     fluid: &FluidView<'_>,
     wall: &WallView<'_>,
@@ -206,32 +242,43 @@ fn wall_pairs_in_lanes<W: Wrap, const CONSISTENT: bool, const AV: bool>(
 ) {
     let (d_lj, r0) = ctx.repulsion;
     let (xa, start, pos, r2max) = (&fluid.pos[a], ctx.boundary_start, wall.pos, ctx.support2());
-    for_each_neighbour_batch(ctx.wrap, xa, st, start, pos, r2max, 0, |batch| {
-        for (ib, d) in batch.lanes() {
-            let va = sum.va;
-            let vb = gather_vec(&ib, wall.v_ghost);
-            let v_visc = [0, 1, 2].map(|c| va[c] - vb[c]);
-            let rho_b = gather(&ib, |b| wall.rho[b]);
-            let m_b = rho_b * Lanes::splat(wall.volume);
-            let p_b = gather(&ib, |b| wall.p[b]);
-            let mu_sum = Lanes::splat(2.0) * sum.mu_a;
-            let r2 = sum.add::<CONSISTENT, false, AV>(d, va, v_visc, m_b, rho_b, p_b, mu_sum);
-            if d_lj > 0.0 {
-                // Lennard-Jones repulsion from wall-layer particles closer than r0.
-                let near = gather(&ib, |b| (wall.kind[b] == kind::WALL) as u8 as Real);
-                let inside = r2.cmp_lt(Lanes::splat(r0 * r0));
-                let q2 = Lanes::splat(r0 * r0) / r2;
-                let q4 = q2 * q2;
-                let push = inside.blend(
-                    near * Lanes::splat(d_lj) * (q4 * q4 * q4 - q4) / r2,
-                    Lanes::splat(0.0),
-                );
-                for (dv, d) in sum.dv.iter_mut().zip(d) {
-                    *dv += d * push;
+    for_each_neighbour_batch(
+        simd,
+        ctx.wrap,
+        xa,
+        st,
+        start,
+        pos,
+        r2max,
+        0,
+        #[inline(always)]
+        |batch| {
+            for (ib, d) in batch.lanes() {
+                let va = sum.va;
+                let vb = gather_vec(&ib, wall.v_ghost);
+                let v_visc = [0, 1, 2].map(|c| va[c] - vb[c]);
+                let rho_b = gather(&ib, |b| wall.rho[b]);
+                let m_b = rho_b * Lanes::splat(wall.volume);
+                let p_b = gather(&ib, |b| wall.p[b]);
+                let mu_sum = Lanes::splat(2.0) * sum.mu_a;
+                let r2 = sum.add::<CONSISTENT, false, AV>(d, va, v_visc, m_b, rho_b, p_b, mu_sum);
+                if d_lj > 0.0 {
+                    // Lennard-Jones repulsion from wall-layer particles closer than r0.
+                    let near = gather(&ib, |b| (wall.kind[b] == kind::WALL) as u8 as Real);
+                    let inside = r2.cmp_lt(Lanes::splat(r0 * r0));
+                    let q2 = Lanes::splat(r0 * r0) / r2;
+                    let q4 = q2 * q2;
+                    let push = inside.blend(
+                        near * Lanes::splat(d_lj) * (q4 * q4 * q4 - q4) / r2,
+                        Lanes::splat(0.0),
+                    );
+                    for (dv, d) in sum.dv.iter_mut().zip(d) {
+                        *dv += d * push;
+                    }
                 }
             }
-        }
-    });
+        },
+    );
 }
 
 /// Particle `a`'s state splat across the lanes, and its lane sums of `dv/dt` and `d rho/dt`.

@@ -6,8 +6,9 @@
 //! the stress form, `tau = 2 mu d`.
 
 use super::{FluidView, StepContext, WallView, MIN_CHUNK};
+use crate::lanes::{gather, gather_vec, with_best_simd, Lanes, Simd};
 use crate::material::ViscosityModel;
-use crate::math::{gather, gather_vec, Lanes, Mat3, Real};
+use crate::math::{Mat3, Real};
 use crate::neighbors::{for_each_neighbour_batch, Stencil, Wrap};
 use rayon::prelude::*;
 
@@ -44,8 +45,14 @@ pub fn compute<W: Wrap>(
 ) {
     // The trace-free strain rate of particle a.
     let strain = |a: usize| -> Mat3 {
-        let st = ctx.grid.stencil_around(&fluid.pos[a]);
-        deviatoric_strain_rate(&velocity_gradient(ctx, fluid, wall, a, &st))
+        let l = with_best_simd(
+            #[inline(always)]
+            |simd| {
+                let st = ctx.grid.stencil_around(&fluid.pos[a]);
+                velocity_gradient(simd, ctx, fluid, wall, a, &st)
+            },
+        );
+        deviatoric_strain_rate(&l)
     };
     let rheology = |a: usize, d: &Mat3| -> (Real, Real) {
         let gd = shear_rate(d);
@@ -73,6 +80,7 @@ pub fn compute<W: Wrap>(
 /// add nothing).
 #[inline(always)]
 fn velocity_gradient<W: Wrap>(
+    simd: Simd,
     ctx: &StepContext<'_, W>,
     fluid: &FluidView<'_>,
     wall: &WallView<'_>,
@@ -98,6 +106,7 @@ fn velocity_gradient<W: Wrap>(
     let r2max = ctx.support2();
     let (fluid_start, pos) = (ctx.fluid_start, fluid.pos);
     for_each_neighbour_batch(
+        simd,
         ctx.wrap,
         &xa,
         st,
@@ -105,6 +114,7 @@ fn velocity_gradient<W: Wrap>(
         pos,
         r2max,
         a as u32,
+        #[inline(always)]
         |batch| {
             for (ib, d) in batch.lanes() {
                 let vol = gather(&ib, |b| fluid.mass[b]) / gather(&ib, |b| fluid.rho[b]);
@@ -113,11 +123,22 @@ fn velocity_gradient<W: Wrap>(
         },
     );
     let (boundary_start, pos) = (ctx.boundary_start, wall.pos);
-    for_each_neighbour_batch(ctx.wrap, &xa, st, boundary_start, pos, r2max, 0, |batch| {
-        for (ib, d) in batch.lanes() {
-            add(d, gather_vec(&ib, wall.v_ghost), Lanes::splat(wall.volume));
-        }
-    });
+    for_each_neighbour_batch(
+        simd,
+        ctx.wrap,
+        &xa,
+        st,
+        boundary_start,
+        pos,
+        r2max,
+        0,
+        #[inline(always)]
+        |batch| {
+            for (ib, d) in batch.lanes() {
+                add(d, gather_vec(&ib, wall.v_ghost), Lanes::splat(wall.volume));
+            }
+        },
+    );
     Mat3::from_fn(|i, j| l[i][j].reduce_add())
 }
 
@@ -172,7 +193,7 @@ mod lattice_tests {
         let (mut worst, mut scale, mut pairs) = (0.0 as Real, 0.0 as Real, 0);
         for a in 0..n {
             let st = ctx.grid.stencil_around(&cloud.pos[a]);
-            let got = velocity_gradient(&ctx, &fluid, &WallView::none(), a, &st);
+            let got = velocity_gradient(Simd::BASELINE, &ctx, &fluid, &WallView::none(), a, &st);
             let mut want = Mat3::zeros();
             for b in 0..n {
                 let d = cloud.pos[a] - cloud.pos[b];
