@@ -65,6 +65,19 @@ impl QuinticSpline {
         self.sigma * self.inv_h * dwdq / r
     }
 
+    /// [`Self::w`] in four lanes at once (the same arithmetic, lane by lane).
+    #[inline(always)]
+    pub fn w_lanes(&self, r: Lanes) -> Lanes {
+        let q = r * Lanes::splat(self.inv_h);
+        let zero = Lanes::splat(0.0);
+        let a = (Lanes::splat(3.0) - q).fast_max(zero);
+        let b = (Lanes::splat(2.0) - q).fast_max(zero);
+        let c = (Lanes::splat(1.0) - q).fast_max(zero);
+        let (a2, b2, c2) = (a * a, b * b, c * c);
+        Lanes::splat(self.sigma)
+            * (a2 * a2 * a - Lanes::splat(6.0) * b2 * b2 * b + Lanes::splat(15.0) * c2 * c2 * c)
+    }
+
     /// [`Self::dw_over_r`] in four lanes at once (the same arithmetic, lane by lane).
     #[inline(always)]
     pub fn dw_over_r_lanes(&self, r: Lanes) -> Lanes {

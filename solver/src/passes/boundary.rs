@@ -6,9 +6,10 @@
 //! fluid within its support takes the rest state; it then interacts with no fluid particle.
 
 use super::{StepContext, MIN_CHUNK};
+use crate::lanes::{gather, gather_vec, with_best_simd, Lanes, Simd};
 use crate::material::EquationOfState;
 use crate::math::{Mat3, Real, Vec3};
-use crate::neighbors::{for_each_neighbour, Wrap};
+use crate::neighbors::{for_each_neighbour, for_each_neighbour_batch, Wrap};
 use rayon::prelude::*;
 
 /// How the boundary enforces no-slip in the viscous terms.
@@ -62,8 +63,6 @@ pub fn extrapolate<W: Wrap>(
     p_min: Real,
     out: WallState<'_>,
 ) {
-    let k = ctx.kernel;
-    let r2max = ctx.support2();
     let rest_p = eos.pressure(match *eos {
         EquationOfState::Linear { rho0, .. } | EquationOfState::Quadratic { rho0, .. } => rho0,
     });
@@ -86,23 +85,9 @@ pub fn extrapolate<W: Wrap>(
                 *vg = Vec3::zeros();
                 return;
             }
-            let st = ctx.grid.stencil_around(&xw);
-            let (mut sw, mut spw) = (0.0, 0.0);
-            let (mut srx, mut svw) = (Vec3::zeros(), Vec3::zeros());
-            for_each_neighbour(
-                ctx.wrap,
-                &xw,
-                &st,
-                ctx.fluid_start,
-                fluid.pos,
-                r2max,
-                |f, d, r2| {
-                    let wf = k.w(r2.sqrt());
-                    sw += wf;
-                    spw += fluid.p[f] * wf;
-                    srx += d * (fluid.rho[f] * wf);
-                    svw += fluid.vel[f] * wf;
-                },
+            let (sw, spw, srx, svw) = with_best_simd(
+                #[inline(always)]
+                |simd| shepard_sums(simd, ctx, fluid, &xw),
             );
             *ws = sw;
             if sw > 0.0 {
@@ -118,6 +103,48 @@ pub fn extrapolate<W: Wrap>(
                 *vg = Vec3::zeros();
             }
         });
+}
+
+/// The sums of [`extrapolate`] over the fluid neighbours of a boundary particle at `xw`, four
+/// neighbours at a time: `sum W`, `sum p W`, `sum rho x_wf W` and `sum v W`.
+#[inline(always)]
+fn shepard_sums<W: Wrap>(
+    simd: Simd,
+    ctx: &StepContext<'_, W>,
+    fluid: &FluidNear<'_>,
+    xw: &Vec3,
+) -> (Real, Real, Vec3, Vec3) {
+    let k = ctx.kernel;
+    let z = Lanes::splat(0.0);
+    let (mut sw, mut spw, mut srx, mut svw) = (z, z, [z; 3], [z; 3]);
+    let st = ctx.grid.stencil_around(xw);
+    let (start, pos, r2max) = (ctx.fluid_start, fluid.pos, ctx.support2());
+    for_each_neighbour_batch(
+        simd,
+        ctx.wrap,
+        xw,
+        &st,
+        start,
+        pos,
+        r2max,
+        0,
+        #[inline(always)]
+        |batch| {
+            for (ib, d) in batch.lanes() {
+                let wf = k.w_lanes((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt());
+                sw += wf;
+                spw += gather(&ib, |f| fluid.p[f]) * wf;
+                let rho_w = gather(&ib, |f| fluid.rho[f]) * wf;
+                let v = gather_vec(&ib, fluid.vel);
+                for c in 0..3 {
+                    srx[c] += d[c] * rho_w;
+                    svw[c] += v[c] * wf;
+                }
+            }
+        },
+    );
+    let sum3 = |s: [Lanes; 3]| Vec3::new(s[0].reduce_add(), s[1].reduce_add(), s[2].reduce_add());
+    (sw.reduce_add(), spw.reduce_add(), sum3(srx), sum3(svw))
 }
 
 /// Extrapolates the fluid's extra stress to the boundary (Shepard average), for the stress form
@@ -154,4 +181,72 @@ pub fn extrapolate_stress<W: Wrap>(
             );
             *tau = s / wsum[w];
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::passes::testing::{rnd, rnd_vec, Cloud};
+
+    /// The Shepard sums in lanes (baseline and best SIMD copies) against the sums written out
+    /// pair by pair, for boundary points in and around a disordered fluid cloud.
+    #[test]
+    fn lanes_match_the_pair_sums() {
+        let mut seed = 11;
+        let pos: Vec<Vec3> = (0..1500).map(|_| rnd_vec(&mut seed) * 8.0).collect();
+        let cloud = Cloud::new(pos, 3.0);
+        let n = cloud.pos.len();
+        let vel: Vec<Vec3> = (0..n).map(|_| rnd_vec(&mut seed)).collect();
+        let rho: Vec<Real> = (0..n).map(|_| 1000.0 + 20.0 * rnd(&mut seed)).collect();
+        let p: Vec<Real> = (0..n).map(|_| 100.0 * rnd(&mut seed) - 20.0).collect();
+        let fluid = FluidNear {
+            pos: &cloud.pos,
+            vel: &vel,
+            rho: &rho,
+            p: &p,
+        };
+        let ctx = cloud.context(1.0);
+        let k = ctx.kernel;
+        let (mut worst, mut pairs) = (0.0 as Real, 0);
+        for _ in 0..400 {
+            let xw = rnd_vec(&mut seed) * 10.0 - Vec3::repeat(1.0);
+            let (mut sw, mut spw, mut srx, mut svw) = (0.0, 0.0, Vec3::zeros(), Vec3::zeros());
+            // Scales: the sums of the magnitudes.
+            let (mut sp_abs, mut srx_abs, mut svw_abs) = (0.0, 0.0, 0.0);
+            for f in 0..n {
+                let d = xw - cloud.pos[f];
+                let r2 = d.norm_squared();
+                if r2 > 0.0 && r2 < 9.0 {
+                    pairs += 1;
+                    let wf = k.w(r2.sqrt());
+                    sw += wf;
+                    spw += p[f] * wf;
+                    srx += d * (rho[f] * wf);
+                    svw += vel[f] * wf;
+                    sp_abs += p[f].abs() * wf;
+                    srx_abs += d.norm() * rho[f] * wf;
+                    svw_abs += vel[f].norm() * wf;
+                }
+            }
+            let base = shepard_sums(Simd::BASELINE, &ctx, &fluid, &xw);
+            let best = with_best_simd(|simd| shepard_sums(simd, &ctx, &fluid, &xw));
+            for got in [base, best] {
+                if sw == 0.0 {
+                    assert_eq!(
+                        got,
+                        (0.0, 0.0, Vec3::zeros(), Vec3::zeros()),
+                        "no fluid near"
+                    );
+                    continue;
+                }
+                worst = worst
+                    .max((got.0 - sw).abs() / sw)
+                    .max((got.1 - spw).abs() / sp_abs)
+                    .max((got.2 - srx).norm() / srx_abs)
+                    .max((got.3 - svw).norm() / svw_abs);
+            }
+        }
+        println!("wall Shepard sums, lanes against the pair sums ({pairs} pairs): {worst:.1e}");
+        assert!(pairs > 20_000 && worst < 1e-12, "{pairs} {worst}");
+    }
 }

@@ -166,8 +166,9 @@ mod lattice_tests {
     use crate::math::Vec3;
     use crate::passes::testing::Cloud;
 
-    /// The four-lane velocity gradient against the sum written out pair by pair, over a
-    /// disordered cloud with random velocities and densities: equal to rounding.
+    /// The four-lane velocity gradient (baseline and best SIMD copies) against the sum written
+    /// out pair by pair, over a disordered cloud with random velocities and densities: equal to
+    /// rounding.
     #[test]
     fn lanes_match_the_pair_sum() {
         use crate::passes::testing::{rnd, rnd_vec};
@@ -193,7 +194,10 @@ mod lattice_tests {
         let (mut worst, mut scale, mut pairs) = (0.0 as Real, 0.0 as Real, 0);
         for a in 0..n {
             let st = ctx.grid.stencil_around(&cloud.pos[a]);
-            let got = velocity_gradient(Simd::BASELINE, &ctx, &fluid, &WallView::none(), a, &st);
+            let wall = WallView::none();
+            let got = velocity_gradient(Simd::BASELINE, &ctx, &fluid, &wall, a, &st);
+            let best = with_best_simd(|simd| velocity_gradient(simd, &ctx, &fluid, &wall, a, &st));
+            worst = worst.max((best - got).norm());
             let mut want = Mat3::zeros();
             for b in 0..n {
                 let d = cloud.pos[a] - cloud.pos[b];

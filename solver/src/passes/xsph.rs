@@ -7,8 +7,9 @@
 //! prescribed motion, so their correction is zero.
 
 use super::{FluidView, StepContext, MIN_CHUNK};
+use crate::lanes::{gather, gather_vec, with_best_simd, Lanes, Simd};
 use crate::math::{Real, Vec3};
-use crate::neighbors::{for_each_neighbour, Wrap};
+use crate::neighbors::{for_each_neighbour_batch, Wrap};
 use crate::particles::kind;
 use rayon::prelude::*;
 
@@ -21,8 +22,6 @@ pub fn compute<W: Wrap>(
     eps: Real,
     out: &mut [Vec3],
 ) {
-    let k = ctx.kernel;
-    let r2max = ctx.support2();
     out.par_iter_mut()
         .enumerate()
         .with_min_len(MIN_CHUNK)
@@ -31,23 +30,58 @@ pub fn compute<W: Wrap>(
                 *dv = Vec3::zeros();
                 return;
             }
-            let (xa, va, rho_a) = (f.pos[a], f.vel[a], f.rho[a]);
-            let st = ctx.grid.stencil_around(&xa);
-            let mut sum = Vec3::zeros();
-            for_each_neighbour(
-                ctx.wrap,
-                &xa,
-                &st,
-                ctx.fluid_start,
-                f.pos,
-                r2max,
-                |b, _, r2| {
-                    let w = k.w(r2.sqrt()) * f.mass[b] * 2.0 / (rho_a + f.rho[b]);
-                    sum += (f.vel[b] - va) * w;
-                },
+            let sum = with_best_simd(
+                #[inline(always)]
+                |simd| smoothing_sum(simd, ctx, f, a),
             );
             *dv = sum * eps;
         });
+}
+
+/// `sum_b (m_b / rho_ab) (v_b - v_a) W_ab` over the fluid neighbours of particle `a`, four at a
+/// time.
+#[inline(always)]
+fn smoothing_sum<W: Wrap>(
+    simd: Simd,
+    ctx: &StepContext<'_, W>,
+    f: &FluidView<'_>,
+    a: usize,
+) -> Vec3 {
+    let k = ctx.kernel;
+    let xa = f.pos[a];
+    let va = f.vel[a].map(Lanes::splat);
+    let rho_a = Lanes::splat(f.rho[a]);
+    let mut sum = [Lanes::splat(0.0); 3];
+    let st = ctx.grid.stencil_around(&xa);
+    let (start, r2max) = (ctx.fluid_start, ctx.support2());
+    for_each_neighbour_batch(
+        simd,
+        ctx.wrap,
+        &xa,
+        &st,
+        start,
+        f.pos,
+        r2max,
+        a as u32,
+        #[inline(always)]
+        |batch| {
+            for (ib, d) in batch.lanes() {
+                let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                let rho_b = gather(&ib, |b| f.rho[b]);
+                let w =
+                    k.w_lanes(r) * gather(&ib, |b| f.mass[b]) * Lanes::splat(2.0) / (rho_a + rho_b);
+                let vb = gather_vec(&ib, f.vel);
+                for c in 0..3 {
+                    sum[c] += (vb[c] - va[c]) * w;
+                }
+            }
+        },
+    );
+    Vec3::new(
+        sum[0].reduce_add(),
+        sum[1].reduce_add(),
+        sum[2].reduce_add(),
+    )
 }
 
 #[cfg(test)]
@@ -92,6 +126,20 @@ mod tests {
             .map(|_| Vec3::new(rnd(&mut seed), rnd(&mut seed), rnd(&mut seed)) - Vec3::repeat(0.5))
             .collect();
         compute(&ctx, &input(&noisy), &kinds, 0.5, &mut out);
+        // Against the sum written out pair by pair (all masses and densities equal here).
+        let mut worst: Real = 0.0;
+        for a in 0..n {
+            let mut want = Vec3::zeros();
+            for b in 0..n {
+                let r2 = (cloud.pos[a] - cloud.pos[b]).norm_squared();
+                if r2 > 0.0 && r2 < 9.0 * dx * dx {
+                    want += (noisy[b] - noisy[a]) * ctx.kernel.w(r2.sqrt());
+                }
+            }
+            worst = worst.max((out[a] - want * 0.5).norm());
+        }
+        println!("XSPH lanes against the pair sum: {worst:.1e} m/s");
+        assert!(worst < 1e-12, "{worst}");
         let total: Vec3 = out.iter().sum();
         let opposing = noisy.iter().zip(&out).map(|(v, c)| v.dot(c)).sum::<Real>();
         println!(
