@@ -8,8 +8,9 @@
 //! registers by a permutation looked up from the 4-bit mask, then stored whole at the batch's
 //! fill mark, which advances by the number of neighbours (the slots past it are overwritten
 //! later or padded).
+//!
+//! Compiled for x86-64 in f64 only; elsewhere (and in f32) the scalar scan runs.
 
-#[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
 
 use crate::math::{Real, Vec3};
@@ -60,7 +61,6 @@ const PERMUTE: [[u32; 8]; 16] = {
 /// # Safety
 /// The CPU must have AVX2 (the caller runs inside [`crate::lanes::with_best_simd`]'s AVX2
 /// copy), and `index` and `disp[c]` must hold at least `n + take + 3` slots.
-#[cfg(all(target_arch = "x86_64", not(feature = "f32")))]
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub unsafe fn scan(

@@ -1,5 +1,6 @@
 //! Neighbour search: a uniform cell grid with particles sorted by cell.
 
+#[cfg(all(target_arch = "x86_64", not(feature = "f32")))]
 mod avx2;
 mod grid;
 #[cfg(test)]

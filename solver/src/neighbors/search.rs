@@ -158,6 +158,8 @@ pub fn for_each_neighbour_batch<W: Wrap, F: FnMut(&NeighbourBatch)>(
             f(&batch);
         }};
     }
+    #[cfg(not(all(target_arch = "x86_64", not(feature = "f32"))))]
+    let _ = simd;
     let mut n = 0;
     for &(first, end) in stencil.rows() {
         let mut s = start[first as usize] as usize;
