@@ -94,6 +94,9 @@ pub struct Timing {
     pub steps: u64,
     /// Their wall time, s.
     pub secs: f64,
+    /// The median step's wall time, s: the step's cost with the bursts of other work on a
+    /// shared machine left out (they lengthen a few steps by 30 % or more).
+    pub median_step: f64,
     /// Fluid particles.
     pub fluid: usize,
     /// All boundary (wall and dummy) particles.
@@ -109,8 +112,12 @@ pub struct Timing {
 }
 
 impl Timing {
-    /// Wall time per step, ns.
+    /// Wall time of the median step, ns.
     pub fn ns_per_step(&self) -> f64 {
+        self.median_step * 1e9
+    }
+    /// Mean wall time per step, ns.
+    pub fn mean_ns_per_step(&self) -> f64 {
         self.secs * 1e9 / self.steps.max(1) as f64
     }
     /// Per fluid particle and step, ns.
@@ -135,16 +142,22 @@ impl Timing {
 pub fn time_steps(sim: &mut Simulation, steps: u64) -> anyhow::Result<Timing> {
     let before = sim.pass_times().parts();
     let t0 = Instant::now();
+    let mut each = Vec::with_capacity(steps as usize);
     for _ in 0..steps {
+        let t = Instant::now();
         sim.step(sprue::math::Real::MAX)?;
+        each.push(t.elapsed().as_secs_f64());
     }
     let secs = t0.elapsed().as_secs_f64();
+    each.sort_by(f64::total_cmp);
+    let median_step = each.get(each.len() / 2).copied().unwrap_or(0.0);
     let after = sim.pass_times().parts();
     let parts =
         std::array::from_fn(|i| (after[i].0, (after[i].1 - before[i].1).as_secs_f64() / secs));
     Ok(Timing {
         steps,
         secs,
+        median_step,
         fluid: sim.fluid().len(),
         boundary: sim.boundary().len(),
         active_boundary: sim.active_boundary(),

@@ -42,7 +42,8 @@ pub fn run(full: bool, case: Option<&str>, threads: Option<usize>) -> anyhow::Re
     let _ = writeln!(
         md,
         "A whole step each (neighbour search, every pass, integration, stability monitor), \
-         {steps} steps after {WARM_UP} warm-up steps from the scene's initial state; f64, \
+         {steps} steps after {WARM_UP} warm-up steps from the scene's initial state, each \
+         timed: the figures are the median step's (the mean is in the JSON); f64, \
          h = dx (quintic kernel, support 3 h). ns per particle per step is given per fluid \
          particle and per particle of every kind (fluid + wall + dummy, as DualSPHysics counts); \
          ns per neighbour = step time / (fluid particles x mean neighbours). Memory: the heap held by \
@@ -103,6 +104,7 @@ pub fn run(full: bool, case: Option<&str>, threads: Option<usize>) -> anyhow::Re
                 "case": c.label, "threads": threads, "steps": timing.steps, "fluid": timing.fluid,
                 "boundary": timing.boundary, "active_boundary": timing.active_boundary,
                 "mean_neighbours": timing.mean_neighbours, "ns_per_step": timing.ns_per_step(),
+                "mean_ns_per_step": timing.mean_ns_per_step(),
                 "ns_per_fluid_particle_step": timing.ns_per_fluid(),
                 "ns_per_particle_step_all": timing.ns_per_all(),
                 "ns_per_neighbour": timing.ns_per_neighbour(), "pairs_per_s": timing.pairs_per_s(),
