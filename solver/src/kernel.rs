@@ -65,14 +65,18 @@ impl QuinticSpline {
         self.sigma * self.inv_h * dwdq / r
     }
 
+    /// The spline's pieces `max(3 - q, 0)`, `max(2 - q, 0)`, `max(1 - q, 0)` at `q = r / h`, in
+    /// four lanes: shared by the kernel and its derivative.
+    #[inline(always)]
+    fn pieces_lanes(&self, r: Lanes) -> [Lanes; 3] {
+        let q = r * Lanes::splat(self.inv_h);
+        [3.0, 2.0, 1.0].map(|k| (Lanes::splat(k) - q).fast_max(Lanes::splat(0.0)))
+    }
+
     /// [`Self::w`] in four lanes at once (the same arithmetic, lane by lane).
     #[inline(always)]
     pub fn w_lanes(&self, r: Lanes) -> Lanes {
-        let q = r * Lanes::splat(self.inv_h);
-        let zero = Lanes::splat(0.0);
-        let a = (Lanes::splat(3.0) - q).fast_max(zero);
-        let b = (Lanes::splat(2.0) - q).fast_max(zero);
-        let c = (Lanes::splat(1.0) - q).fast_max(zero);
+        let [a, b, c] = self.pieces_lanes(r);
         let (a2, b2, c2) = (a * a, b * b, c * c);
         Lanes::splat(self.sigma)
             * (a2 * a2 * a - Lanes::splat(6.0) * b2 * b2 * b + Lanes::splat(15.0) * c2 * c2 * c)
@@ -81,11 +85,7 @@ impl QuinticSpline {
     /// [`Self::dw_over_r`] in four lanes at once (the same arithmetic, lane by lane).
     #[inline(always)]
     pub fn dw_over_r_lanes(&self, r: Lanes) -> Lanes {
-        let q = r * Lanes::splat(self.inv_h);
-        let zero = Lanes::splat(0.0);
-        let a = (Lanes::splat(3.0) - q).fast_max(zero);
-        let b = (Lanes::splat(2.0) - q).fast_max(zero);
-        let c = (Lanes::splat(1.0) - q).fast_max(zero);
+        let [a, b, c] = self.pieces_lanes(r);
         let (a2, b2, c2) = (a * a, b * b, c * c);
         let dwdq = Lanes::splat(30.0) * b2 * b2
             - Lanes::splat(5.0) * a2 * a2
