@@ -140,7 +140,7 @@ fn force_loop(b: Bencher) {
         .unwrap();
     b.counter(ItemsCount::new(pairs(&c))).bench_local(|| {
         pool.install(|| {
-            momentum::rates::<NoWrap, false, false, false, false, false>(
+            momentum::rates::<NoWrap, false, { momentum::visc::MORRIS }, false, false, false>(
                 &ctx, &fluid, &wall, &mut acc, &mut drho,
             )
         })

@@ -890,27 +890,37 @@ impl Simulation {
         // The consistent pressure form is for confined flow, without the free-surface terms.
         let av = scene.artificial_viscosity.is_some();
         macro_rules! call {
-            ($c:literal, $s:literal, $d:literal, $a:literal, $v:literal) => {
+            ($c:literal, $s:ident, $d:literal, $a:literal, $v:literal) => {
                 momentum::rates::<W, $c, $s, $d, $a, $v>(&ctx, &fluid, &wall, acc, drho)
             };
         }
         macro_rules! confined {
-            ($c:literal, $s:literal, $d:literal) => {
+            ($c:literal, $s:ident, $d:literal) => {
                 call!($c, $s, $d, false, false)
             };
         }
         // Turns run-time flags into compile-time parameters, one branch per flag.
         macro_rules! pick {
-            ($f:ident [$($done:literal),*]) => { $f!($($done),*) };
-            ($f:ident [$($done:literal),*] $b:expr $(, $rest:expr)*) => {
+            ($f:ident [$($done:tt),*]) => { $f!($($done),*) };
+            ($f:ident [$($done:tt),*] $b:expr $(, $rest:expr)*) => {
                 if $b { pick!($f [$($done,)* true] $($rest),*) }
                 else { pick!($f [$($done,)* false] $($rest),*) }
             };
         }
-        if consistent {
-            pick!(confined [true] feat.stress, diffusion)
-        } else {
-            pick!(call [false] feat.stress, diffusion, feat.artificial_stress, av)
+        use momentum::visc::{CENTRAL, MORRIS, STRESS};
+        match (consistent, scene.viscous_form) {
+            (true, ViscousForm::Morris) => pick!(confined [true, MORRIS] diffusion),
+            (true, ViscousForm::Central) => pick!(confined [true, CENTRAL] diffusion),
+            (true, ViscousForm::Stress) => pick!(confined [true, STRESS] diffusion),
+            (false, ViscousForm::Morris) => {
+                pick!(call [false, MORRIS] diffusion, feat.artificial_stress, av)
+            }
+            (false, ViscousForm::Central) => {
+                pick!(call [false, CENTRAL] diffusion, feat.artificial_stress, av)
+            }
+            (false, ViscousForm::Stress) => {
+                pick!(call [false, STRESS] diffusion, feat.artificial_stress, av)
+            }
         }
         let t_momentum = clock.elapsed();
         if feat.xsph {

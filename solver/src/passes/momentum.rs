@@ -11,7 +11,12 @@
 //! - Viscosity, stress form (the paper's): `sum_b m_b (tau_a/rho_a^2 + tau_b/rho_b^2) . grad_a W_ab`;
 //!   Morris et al. (1997) form:
 //!   `sum_b m_b (mu_a + mu_b) (x_ab . grad_a W_ab) / (rho_a rho_b (r^2 + 0.01 h^2)) v_ab`,
-//!   with `mu_b = mu_a` and the ghost velocity for a boundary neighbour.
+//!   with `mu_b = mu_a` and the ghost velocity for a boundary neighbour;
+//!   central form (Monaghan & Gingold 1983, Cleary 1998: a central pair force, so it conserves
+//!   angular momentum and gives exactly nothing for a rigid rotation):
+//!   `(d + 2) sum_b m_b (mu_a + mu_b) (v_ab . x_ab) / (rho_a rho_b (r^2 + 0.01 h^2)) grad_a W_ab`,
+//!   `d = 3`, which tends to `nu (lap v + 2 grad div v)`. The Morris form's pair force lies along
+//!   `v_ab`: at a free surface, where the kernel is cut, it drags on a rotating (bending) thread.
 //! - Density diffusion (delta-SPH, Molteni & Colagrossi 2009), when on:
 //!   `delta h c sum_b V_b 2 (rho_a - rho_b) (x_ab . grad_a W_ab) / (r^2 + 0.01 h^2)`, fluid pairs only.
 //! - Lennard-Jones repulsion from the wall layer, when on (METHOD.md section 4, a backstop
@@ -28,10 +33,23 @@ use crate::neighbors::{for_each_neighbour, for_each_neighbour_batch, Stencil, Wr
 use crate::particles::kind;
 use rayon::prelude::*;
 
+/// The viscous forms, as the `VISC` parameter of [`rates`].
+pub mod visc {
+    /// Morris et al. (1997): pair force along `v_ab`.
+    pub const MORRIS: u8 = 0;
+    /// Monaghan-Cleary-Gingold: central pair force along `x_ab`.
+    pub const CENTRAL: u8 = 1;
+    /// Divergence of the extra stress (the paper's).
+    pub const STRESS: u8 = 2;
+}
+
+/// Factor `d + 2` of the central viscous form in three dimensions.
+const CENTRAL_FACTOR: Real = 5.0;
+
 /// Computes `dv/dt` and `d rho/dt` of every fluid particle.
 ///
-/// `CONSISTENT` picks the consistent pressure gradient over the symmetric one; `STRESS` picks
-/// the stress-form viscous term over the Morris one; `DIFFUSION` adds delta-SPH density diffusion
+/// `CONSISTENT` picks the consistent pressure gradient over the symmetric one; `VISC` the viscous
+/// term ([`visc`]: Morris, central or stress form); `DIFFUSION` adds delta-SPH density diffusion
 /// with coefficient `ctx.density_diffusion` (delta h c); `ART` adds the artificial stress
 /// `m_b (R_a + R_b) f_ab^n . grad_a W_ab` between fluid particles (see
 /// [`super::artificial_stress`]); `AV` adds Monaghan's artificial viscosity
@@ -39,7 +57,7 @@ use rayon::prelude::*;
 pub fn rates<
     W: Wrap,
     const CONSISTENT: bool,
-    const STRESS: bool,
+    const VISC: u8,
     const DIFFUSION: bool,
     const ART: bool,
     const AV: bool,
@@ -59,7 +77,7 @@ pub fn rates<
             (*acc_a, *drho_a) = with_best_simd(
                 #[inline(always)]
                 |simd| {
-                    particle_rates::<W, CONSISTENT, STRESS, DIFFUSION, ART, AV>(
+                    particle_rates::<W, CONSISTENT, VISC, DIFFUSION, ART, AV>(
                         simd, ctx, fluid, wall, a,
                     )
                 },
@@ -72,7 +90,7 @@ pub fn rates<
 fn particle_rates<
     W: Wrap,
     const CONSISTENT: bool,
-    const STRESS: bool,
+    const VISC: u8,
     const DIFFUSION: bool,
     const ART: bool,
     const AV: bool,
@@ -107,10 +125,12 @@ fn particle_rates<
             pa_rho2 + p_b / (rho_b * rho_b)
         }
     };
+    const { assert!(VISC <= visc::STRESS) };
+    let stress = VISC == visc::STRESS;
     let st = ctx.grid.stencil_around(&xa);
     let mut dv = Vec3::zeros();
     let mut dr: Real = 0.0;
-    if STRESS || ART {
+    if stress || ART {
         for_each_neighbour(
             ctx.wrap,
             &xa,
@@ -139,9 +159,14 @@ fn particle_rates<
                 }
                 let pterm = pressure_term(p_b, rho_b);
                 dv -= g * (m_b * pterm);
-                if STRESS {
+                if stress {
                     let t = fluid.tau[a] / (rho_a * rho_a) + fluid.tau[b] / (rho_b * rho_b);
                     dv += (t * g) * m_b;
+                } else if VISC == visc::CENTRAL {
+                    let mu_sum = mu_a + fluid.mu[b];
+                    let visc =
+                        CENTRAL_FACTOR * m_b * mu_sum * vab.dot(&d) / (rho_a * rho_b * (r2 + eta2));
+                    dv += g * visc;
                 } else {
                     let visc = m_b * (mu_a + fluid.mu[b]) * r2 * f / (rho_a * rho_b * (r2 + eta2));
                     dv += vab * visc;
@@ -151,11 +176,13 @@ fn particle_rates<
     }
     // The Morris-form sums in lanes, fluid and wall neighbours into the same lanes.
     let mut lanes = LaneSums::new(ctx, fluid, a);
-    if !(STRESS || ART) {
-        fluid_pairs_in_lanes::<W, CONSISTENT, DIFFUSION, AV>(simd, ctx, fluid, a, &st, &mut lanes);
+    if !(stress || ART) {
+        fluid_pairs_in_lanes::<W, CONSISTENT, VISC, DIFFUSION, AV>(
+            simd, ctx, fluid, a, &st, &mut lanes,
+        );
     }
     // The stress form's wall terms stay scalar (the extrapolated wall stress).
-    if STRESS {
+    if stress {
         for_each_neighbour(
             ctx.wrap,
             &xa,
@@ -184,18 +211,24 @@ fn particle_rates<
             },
         );
     } else {
-        wall_pairs_in_lanes::<W, CONSISTENT, AV>(simd, ctx, fluid, wall, a, &st, &mut lanes);
+        wall_pairs_in_lanes::<W, CONSISTENT, VISC, AV>(simd, ctx, fluid, wall, a, &st, &mut lanes);
     }
     let (lane_dv, lane_dr) = lanes.total();
     (dv + lane_dv + ctx.body_force, dr + lane_dr)
 }
 
 /// Adds particle `a`'s fluid-neighbour terms (momentum without the body force, continuity) for
-/// the Morris viscous term to `sum`, four neighbours at a time in SIMD lanes: the same terms as the
+/// the Morris or central viscous term to `sum`, four neighbours at a time in SIMD lanes: the same terms as the
 /// scalar pair function of [`rates`], lane by lane (the sums differ only by rounding, in their
 /// order of addition).
 #[inline(always)]
-fn fluid_pairs_in_lanes<W: Wrap, const CONSISTENT: bool, const DIFFUSION: bool, const AV: bool>(
+fn fluid_pairs_in_lanes<
+    W: Wrap,
+    const CONSISTENT: bool,
+    const VISC: u8,
+    const DIFFUSION: bool,
+    const AV: bool,
+>(
     simd: Simd,
     ctx: &StepContext<'_, W>,
     fluid: &FluidView<'_>,
@@ -222,16 +255,16 @@ fn fluid_pairs_in_lanes<W: Wrap, const CONSISTENT: bool, const DIFFUSION: bool, 
                 let m_b = gather(&ib, |b| fluid.mass[b]);
                 let rho_b = gather(&ib, |b| fluid.rho[b]);
                 let p_b = gather(&ib, |b| fluid.p[b]);
-                sum.add::<CONSISTENT, DIFFUSION, AV>(d, vab, vab, m_b, rho_b, p_b, mu_sum);
+                sum.add::<CONSISTENT, VISC, DIFFUSION, AV>(d, vab, vab, m_b, rho_b, p_b, mu_sum);
             }
         },
     );
 }
 
 /// Adds particle `a`'s wall-neighbour terms (no stress form) to `sum`, four at a time: as the scalar
-/// wall pair function of [`rates`] with the Morris term, lane by lane.
+/// wall pair function of [`rates`] with the Morris or central term, lane by lane.
 #[inline(always)]
-fn wall_pairs_in_lanes<W: Wrap, const CONSISTENT: bool, const AV: bool>(
+fn wall_pairs_in_lanes<W: Wrap, const CONSISTENT: bool, const VISC: u8, const AV: bool>(
     simd: Simd,
     ctx: &StepContext<'_, W>,
     fluid: &FluidView<'_>,
@@ -261,7 +294,8 @@ fn wall_pairs_in_lanes<W: Wrap, const CONSISTENT: bool, const AV: bool>(
                 let m_b = rho_b * Lanes::splat(wall.volume);
                 let p_b = gather(&ib, |b| wall.p[b]);
                 let mu_sum = Lanes::splat(2.0) * sum.mu_a;
-                let r2 = sum.add::<CONSISTENT, false, AV>(d, va, v_visc, m_b, rho_b, p_b, mu_sum);
+                let r2 =
+                    sum.add::<CONSISTENT, VISC, false, AV>(d, va, v_visc, m_b, rho_b, p_b, mu_sum);
                 if d_lj > 0.0 {
                     // Lennard-Jones repulsion from wall-layer particles closer than r0.
                     let near = gather(&ib, |b| (wall.kind[b] == kind::WALL) as u8 as Real);
@@ -339,14 +373,14 @@ impl LaneSums {
         (self.av.1 * mu * mu - self.av.0 * mu) / (Lanes::splat(0.5) * (self.rho_a + rho_b))
     }
 
-    /// The pair terms of [`rates`] (Morris viscosity) for one lane of neighbours: `v_rel` is
+    /// The pair terms of [`rates`] (Morris or central viscosity) for one lane of neighbours: `v_rel` is
     /// the velocity difference seen by the continuity equation and the artificial viscosity
     /// (`v_ab` for fluid, `v_a` against a wall at rest), `v_visc` the one the viscous term
     /// acts on (`v_ab`, or `v_a` minus the wall's ghost velocity), `mu_sum` is `mu_a + mu_b`
     /// (`2 mu_a` for a wall). Returns the squared distances, for the wall repulsion.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn add<const CONSISTENT: bool, const DIFFUSION: bool, const AV: bool>(
+    fn add<const CONSISTENT: bool, const VISC: u8, const DIFFUSION: bool, const AV: bool>(
         &mut self,
         d: [Lanes; 3],
         v_rel: [Lanes; 3],
@@ -370,9 +404,18 @@ impl LaneSums {
             let psi = Lanes::splat(2.0) * (m_b / rho_b) * (self.rho_a - rho_b) * r2 * f / r2_eta;
             self.dr += self.diffusion * psi;
         }
-        let visc = m_b * mu_sum * r2 * f / (self.rho_a * rho_b * r2_eta);
-        for c in 0..3 {
-            self.dv[c] += v_visc[c] * visc - g[c] * (m_b * s);
+        if VISC == visc::CENTRAL {
+            // Central: the viscous factor joins the pressure's, along x_ab.
+            let vr = v_visc[0] * d[0] + v_visc[1] * d[1] + v_visc[2] * d[2];
+            s -= Lanes::splat(CENTRAL_FACTOR) * mu_sum * vr / (self.rho_a * rho_b * r2_eta);
+            for (dv, g) in self.dv.iter_mut().zip(g) {
+                *dv -= g * (m_b * s);
+            }
+        } else {
+            let visc = m_b * mu_sum * r2 * f / (self.rho_a * rho_b * r2_eta);
+            for c in 0..3 {
+                self.dv[c] += v_visc[c] * visc - g[c] * (m_b * s);
+            }
         }
         r2
     }
@@ -474,7 +517,7 @@ mod tests {
         /// the given strengths (used where `AV` and `DIFFUSION` are on).
         fn rates<
             const CONSISTENT: bool,
-            const STRESS: bool,
+            const VISC: u8,
             const DIFFUSION: bool,
             const ART: bool,
             const AV: bool,
@@ -489,7 +532,7 @@ mod tests {
             let n = self.cloud.pos.len();
             let mut acc = vec![Vec3::zeros(); n];
             let mut drho = vec![0.0; n];
-            rates::<NoWrap, CONSISTENT, STRESS, DIFFUSION, ART, AV>(
+            rates::<NoWrap, CONSISTENT, VISC, DIFFUSION, ART, AV>(
                 &ctx,
                 &fluid,
                 &WallView::none(),
@@ -501,9 +544,9 @@ mod tests {
     }
 
     /// Total momentum change sum_a m_a dv_a/dt of a disordered cloud, over sum_a m_a |dv_a/dt|.
-    fn momentum_imbalance<const CONSISTENT: bool, const STRESS: bool>() -> Real {
+    fn momentum_imbalance<const CONSISTENT: bool, const VISC: u8>() -> Real {
         let state = State::new();
-        let (acc, _) = state.rates::<CONSISTENT, STRESS, false, false, false>();
+        let (acc, _) = state.rates::<CONSISTENT, VISC, false, false, false>();
         let total: Vec3 = acc.iter().zip(&state.mass).map(|(a, m)| a * *m).sum();
         let scale: Real = acc.iter().zip(&state.mass).map(|(a, m)| a.norm() * m).sum();
         total.norm() / scale
@@ -534,22 +577,29 @@ mod tests {
             (
                 "plain",
                 worst(
-                    &state.rates::<false, false, false, false, false>(),
-                    &state.rates::<false, false, false, true, false>(),
+                    &state.rates::<false, 0, false, false, false>(),
+                    &state.rates::<false, 0, false, true, false>(),
                 ),
             ),
             (
                 "AV + diffusion",
                 worst(
-                    &state.rates::<false, false, true, false, true>(),
-                    &state.rates::<false, false, true, true, true>(),
+                    &state.rates::<false, 0, true, false, true>(),
+                    &state.rates::<false, 0, true, true, true>(),
                 ),
             ),
             (
                 "consistent pressure",
                 worst(
-                    &state.rates::<true, false, false, false, false>(),
-                    &state.rates::<true, false, false, true, false>(),
+                    &state.rates::<true, 0, false, false, false>(),
+                    &state.rates::<true, 0, false, true, false>(),
+                ),
+            ),
+            (
+                "central viscosity, AV + diffusion",
+                worst(
+                    &state.rates::<false, { visc::CENTRAL }, true, false, true>(),
+                    &state.rates::<false, { visc::CENTRAL }, true, true, true>(),
                 ),
             ),
         ];
@@ -605,9 +655,7 @@ mod tests {
         let run = |ctx: &StepContext<'_, NoWrap>, wall: &WallView<'_>| {
             let mut acc = vec![Vec3::zeros(); n];
             let mut drho = vec![0.0; n];
-            rates::<NoWrap, false, false, false, false, true>(
-                ctx, &fluid, wall, &mut acc, &mut drho,
-            );
+            rates::<NoWrap, false, 0, false, false, true>(ctx, &fluid, wall, &mut acc, &mut drho);
             (acc, drho)
         };
         let (with, without) = (run(&ctx, &wall), run(&bare, &WallView::none()));
@@ -672,14 +720,135 @@ mod tests {
 
     #[test]
     fn symmetric_forms_conserve_momentum() {
-        let morris = momentum_imbalance::<false, false>();
-        let stress = momentum_imbalance::<false, true>();
-        let consistent = momentum_imbalance::<true, false>();
-        println!("momentum imbalance: symmetric+Morris {morris:.2e}, symmetric+stress {stress:.2e}, consistent {consistent:.2e}");
+        let morris = momentum_imbalance::<false, { visc::MORRIS }>();
+        let stress = momentum_imbalance::<false, { visc::STRESS }>();
+        let central = momentum_imbalance::<false, { visc::CENTRAL }>();
+        let consistent = momentum_imbalance::<true, { visc::MORRIS }>();
+        println!("momentum imbalance: symmetric+Morris {morris:.2e}, symmetric+stress {stress:.2e}, symmetric+central {central:.2e}, consistent {consistent:.2e}");
         assert!(morris < 1e-12, "{morris}");
         assert!(stress < 1e-12, "{stress}");
+        assert!(central < 1e-12, "{central}");
         // The consistent pressure gradient trades conservation for blindness to a uniform pressure.
         assert!(consistent > 1e-6, "{consistent}");
+    }
+
+    /// Viscous rates (no pressure: p = 0) of a cube of `n^3` particles on a unit lattice
+    /// (h = dx = 1, rho = m = 1, mu = 1) moving with `vel`: positions and accelerations.
+    fn lattice_rates<const VISC: u8>(
+        n: usize,
+        vel: impl Fn(&Vec3) -> Vec3,
+    ) -> (Vec<Vec3>, Vec<Vec3>) {
+        lattice_rates_h::<VISC>(n, 1.0, vel)
+    }
+
+    /// As [`lattice_rates`] with smoothing length `h` (in spacings).
+    fn lattice_rates_h<const VISC: u8>(
+        n: usize,
+        h: Real,
+        vel: impl Fn(&Vec3) -> Vec3,
+    ) -> (Vec<Vec3>, Vec<Vec3>) {
+        let pos: Vec<Vec3> = (0..n * n * n)
+            .map(|i| {
+                Vec3::new(
+                    (i % n) as Real,
+                    ((i / n) % n) as Real,
+                    (i / (n * n)) as Real,
+                )
+            })
+            .collect();
+        let cloud = Cloud::new(pos, 3.0 * h);
+        let m = cloud.pos.len();
+        let v: Vec<Vec3> = cloud.pos.iter().map(&vel).collect();
+        let (ones, zeros) = (vec![1.0; m], vec![0.0; m]);
+        let mats = vec![Mat3::zeros(); m];
+        let fluid = FluidView {
+            pos: &cloud.pos,
+            vel: &v,
+            rho: &ones,
+            mass: &ones,
+            p: &zeros,
+            mu: &ones,
+            tau: &mats,
+            art: &mats,
+        };
+        let mut acc = vec![Vec3::zeros(); m];
+        let mut drho = vec![0.0; m];
+        rates::<NoWrap, false, VISC, false, false, false>(
+            &cloud.context(h),
+            &fluid,
+            &WallView::none(),
+            &mut acc,
+            &mut drho,
+        );
+        (cloud.pos, acc)
+    }
+
+    /// The acceleration of the particle nearest the middle of an `n^3` lattice cube.
+    fn at_centre(n: usize, (pos, acc): (Vec<Vec3>, Vec<Vec3>)) -> Vec3 {
+        let c = Vec3::repeat((n / 2) as Real);
+        let i = (0..pos.len())
+            .min_by(|&i, &j| (pos[i] - c).norm().total_cmp(&(pos[j] - c).norm()))
+            .unwrap();
+        acc[i]
+    }
+
+    /// Inside the fluid the central form tends to `nu (lap v + 2 grad div v)` and the Morris
+    /// form to `nu lap v`: for `v = (y^2, 0, 0)` both give `(2 nu, 0, 0)`; for `v = (x^2, 0, 0)`
+    /// (div v = 2x) the central form gives `6 nu`, Morris `2 nu`. The central form's pair sum
+    /// weighs the fourth moments of the neighbour offsets, which a cubic lattice makes
+    /// anisotropic at h = dx (shear 12 % low, stretch 7 % high, measured); they converge as h/dx
+    /// grows (3.8 % and 1.5 % at h/dx = 1.3, 2.1 % and 0.4 % at 1.5). Morris weighs only the
+    /// second moments: 0.5 % at h = dx.
+    #[test]
+    fn viscous_forms_approximate_their_operators() {
+        let n = 16;
+        let shear = |x: &Vec3| Vec3::new(x.y * x.y, 0.0, 0.0);
+        let stretch = |x: &Vec3| Vec3::new(x.x * x.x, 0.0, 0.0);
+        let error = |a: Vec3, want: Real| (a - Vec3::new(want, 0.0, 0.0)).norm() / want;
+        // (form, h/dx, bound on the relative error, from the measurement above)
+        let cases = [
+            ("Morris", 1.0, 0.01),
+            ("central", 1.0, 0.13),
+            ("central", 1.3, 0.05),
+            ("central", 1.5, 0.025),
+        ];
+        for (form, h, bound) in cases {
+            let rates = |vel: &dyn Fn(&Vec3) -> Vec3| {
+                if form == "Morris" {
+                    at_centre(n, lattice_rates_h::<{ visc::MORRIS }>(n, h, vel))
+                } else {
+                    at_centre(n, lattice_rates_h::<{ visc::CENTRAL }>(n, h, vel))
+                }
+            };
+            let (a_shear, a_stretch) = (rates(&shear), rates(&stretch));
+            let want_stretch = if form == "Morris" { 2.0 } else { 6.0 };
+            let (e_shear, e_stretch) = (error(a_shear, 2.0), error(a_stretch, want_stretch));
+            println!(
+                "{form} at h/dx = {h}: shear {:.4} against 2 ({e_shear:.2e}), stretch {:.4} \
+                 against {want_stretch} ({e_stretch:.2e})",
+                a_shear.x, a_stretch.x
+            );
+            assert!(e_shear < bound && e_stretch < bound, "{form} h/dx {h}");
+        }
+    }
+
+    /// A rigid rotation has no strain: the central form gives it no force at all, even at the
+    /// free surface where the kernel is cut; the Morris form drags on the surface particles (its
+    /// pair force lies along v_ab, which a rotation makes tangential), the spurious torque that
+    /// stiffens a thin free jet against bending.
+    #[test]
+    fn central_form_leaves_a_rigid_rotation_alone() {
+        let n = 10;
+        let c = Vec3::repeat(0.5 * (n - 1) as Real);
+        let omega = Vec3::new(0.3, -0.2, 1.0);
+        let spin = |x: &Vec3| omega.cross(&(x - c));
+        let worst =
+            |(_, acc): (Vec<Vec3>, Vec<Vec3>)| acc.iter().map(|a| a.norm()).fold(0.0, Real::max);
+        let central = worst(lattice_rates::<{ visc::CENTRAL }>(n, spin));
+        let morris = worst(lattice_rates::<{ visc::MORRIS }>(n, spin));
+        println!("rigid rotation |omega| = {:.2}: largest acceleration, central {central:.2e}, Morris {morris:.2e}", omega.norm());
+        assert!(central < 1e-12, "{central}");
+        assert!(morris > 0.1 * omega.norm(), "{morris}");
     }
 }
 
@@ -748,7 +917,7 @@ mod term_tests {
             kind: &wk,
         };
         let (mut acc, mut drho) = (vec![Vec3::zeros(); 2], vec![0.0; 2]);
-        rates::<NoWrap, false, false, DIFFUSION, false, false>(
+        rates::<NoWrap, false, 0, DIFFUSION, false, false>(
             &ctx, &fluid, &wall, &mut acc, &mut drho,
         );
         (acc, drho)

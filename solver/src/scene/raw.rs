@@ -289,6 +289,9 @@ pub enum ViscousForm {
     /// Morris et al. (1997) Laplacian form.
     #[default]
     Morris,
+    /// Monaghan-Cleary-Gingold central pair force: conserves angular momentum, so a free
+    /// surface in rigid rotation (a bending jet) feels no viscous drag.
+    Central,
     /// Divergence of the extra stress `tau = 2 mu d` (the paper's).
     Stress,
 }
