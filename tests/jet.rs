@@ -1,7 +1,10 @@
-//! The round jet of CASES.md case 4 at a coarse resolution (D/dx = 4, the Re = 2 jet, to
-//! t = 0.2 s): the nozzle injects exactly the mass it releases, the jet reaches the plate in
-//! about the free-fall time, and it does not buckle (the largest centroid offset of a
-//! D/2-thick slice from the nozzle axis stays below CASES.md's threshold of 0.5 D).
+//! The round jets of CASES.md case 4 at a coarse resolution (D/dx = 4, to t = 0.5 s): the
+//! nozzle injects exactly the mass it releases, the jet reaches the plate in about the free-fall
+//! time, the Re = 0.25 jet buckles and the Re = 2 jet does not: the mean over t = 0.35-0.5 s
+//! of the largest centroid offset of a D/2-thick slice from the nozzle axis (CASES.md's measure)
+//! is above CASES.md's threshold of 0.5 D for the one and below it for the other. At D/dx = 4 a
+//! slice holds a few dozen particles and the measure is noisy (the Re = 2 jet's peaks at 0.62 D
+//! during its impact, at 0.125 s), hence the mean over the late window.
 
 // Casts from `Real` are no-ops in the f64 build, needed with sprue's f32 feature.
 #![allow(clippy::unnecessary_cast)]
@@ -34,15 +37,24 @@ fn buckling_measure(sim: &Simulation) -> f64 {
         .fold(0.0, f64::max)
 }
 
-#[test]
-fn jet_reaches_the_plate_straight_with_the_mass_it_released() {
-    let sc = scene("jet_buckling_re2.json", &["dx=2.5e-3", "t_end=0.2"]);
+/// What a coarse jet run gives: the time its lowest particle came within 2.5 mm of the plate,
+/// the mean buckling measure over t = 0.35-0.5 s, and its melt and released masses.
+struct JetRun {
+    reached_at: Option<f64>,
+    late_measure: f64,
+    melt: f64,
+    released: f64,
+}
+
+fn run_jet(file: &str) -> JetRun {
+    let sc = scene(file, &["dx=2.5e-3", "t_end=0.5"]);
     let mut sim = Simulation::new(sc).unwrap_or_else(|e| panic!("{e}"));
-    let (mut lowest, mut reached_at, mut worst) = (f64::MAX, None, 0.0f64);
-    while sim.time() < 0.2 {
+    let (mut lowest, mut reached_at) = (f64::MAX, None);
+    let (mut late_sum, mut late_n) = (0.0, 0);
+    while sim.time() < 0.5 {
         sim.step(sprue::math::Real::MAX)
-            .unwrap_or_else(|e| panic!("{e}"));
-        if sim.steps().is_multiple_of(50) {
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        if sim.steps().is_multiple_of(100) {
             let f = sim.fluid();
             let z = (0..f.len())
                 .filter(|&i| f.kind[i] == kind::FLUID)
@@ -52,26 +64,63 @@ fn jet_reaches_the_plate_straight_with_the_mass_it_released() {
             if reached_at.is_none() && lowest < 2.5e-3 {
                 reached_at = Some(sim.time() as f64);
             }
-            worst = worst.max(buckling_measure(&sim));
+            if sim.time() >= 0.35 {
+                late_sum += buckling_measure(&sim);
+                late_n += 1;
+            }
         }
     }
     let m = sim.fluid().mass.first().map_or(0.0, |&m| m as f64);
-    let released = sim.released() as f64 * m;
-    let melt = sim.melt_mass();
+    let run = JetRun {
+        reached_at,
+        late_measure: late_sum / late_n.max(1) as f64,
+        melt: sim.melt_mass(),
+        released: sim.released() as f64 * m,
+    };
     println!(
-        "jet Re 2, D/dx = 4: {} steps to t = {:.3} s, {} released, melt {melt:.6e} kg against released {released:.6e} kg, reached the plate at {reached_at:?} s, largest centroid offset {worst:.3} D",
+        "{file}, D/dx = 4: {} steps to t = {:.3} s, {} released, melt {:.6e} kg against released {:.6e} kg, reached the plate at {:?} s, mean measure over 0.35-0.5 s {:.3} D ({late_n} samples)",
         sim.steps(),
         sim.time(),
-        sim.released()
+        sim.released(),
+        run.melt,
+        run.released,
+        run.reached_at,
+        run.late_measure,
     );
-    assert!(released > 0.0);
+    run
+}
+
+#[test]
+fn re2_jet_reaches_the_plate_straight_with_the_mass_it_released() {
+    let run = run_jet("jet_buckling_re2.json");
+    assert!(run.released > 0.0);
     assert!(
-        (melt - released).abs() <= 1e-9 * released,
-        "melt {melt} against released {released}"
+        (run.melt - run.released).abs() <= 1e-9 * run.released,
+        "melt {} against released {}",
+        run.melt,
+        run.released
     );
-    // Free fall from 0.5 m/s over 8 D takes 0.107 s; viscous drag only slows it.
-    let t = reached_at.expect("the jet reached the plate");
-    assert!((0.09..0.2).contains(&t), "reached the plate at {t} s");
-    // Measured 0.314 D here (a coarse jet's slices hold few particles); 0.5 D is buckling.
-    assert!(worst < 0.5, "the Re = 2 jet buckled: {worst:.3} D");
+    // Free fall from 0.5 m/s over 8 D takes 0.107 s; viscous drag only slows it. The jet
+    // leaves the nozzle swollen and slowed (at D/dx = 8, radius 6.2 mm at 0.33 m/s: the lid's
+    // wall layers hold back its rim), and 80 mm at 0.33 m/s take 0.24 s. Measured 0.182 s.
+    let t = run.reached_at.expect("the jet reached the plate");
+    assert!((0.09..0.25).contains(&t), "reached the plate at {t} s");
+    // Measured 0.32 D (sampled every 0.025 s); 0.5 D is buckling.
+    assert!(
+        run.late_measure < 0.5,
+        "the Re = 2 jet buckled: {:.3} D",
+        run.late_measure
+    );
+}
+
+#[test]
+fn re025_jet_buckles() {
+    let run = run_jet("jet_buckling.json");
+    assert!(run.reached_at.is_some(), "the jet never reached the plate");
+    // Measured 0.65 D (sampled every 0.025 s; 0.24 D with the Morris viscous form).
+    assert!(
+        run.late_measure > 0.5,
+        "the Re = 0.25 jet did not buckle: {:.3} D",
+        run.late_measure
+    );
 }

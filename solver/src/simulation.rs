@@ -934,13 +934,25 @@ impl Simulation {
         t.other += clock.elapsed() - t_momentum;
     }
 
+    /// How much faster than `nu` the viscous term diffuses its fastest mode. The central form
+    /// tends to `nu (lap v + 2 grad div v)`: a longitudinal wave decays at `3 nu k^2`, so its
+    /// stable step is a third of the Morris form's (measured: the Re = 0.25 jet at the Morris
+    /// form's viscous step grew a lateral wobble at its falling tip, 0.65 D at 0.075 s, and
+    /// blew up at 0.107 s; with a third of the step it stays straight).
+    fn viscous_dt_scale(&self) -> Real {
+        match self.scene.viscous_form {
+            ViscousForm::Central => 3.0,
+            ViscousForm::Morris | ViscousForm::Stress => 1.0,
+        }
+    }
+
     fn update_dt(&mut self) {
         let (dt, limit) = stable_dt(
             &self.scene.time_step,
             self.kernel.h(),
             self.scene.eos.sound_speed(),
             self.stats.v_max,
-            self.scene.viscosity.nu_max(),
+            self.scene.viscosity.nu_max() * self.viscous_dt_scale(),
             self.stats.a_max,
         );
         self.dt = dt;
