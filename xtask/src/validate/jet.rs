@@ -22,6 +22,29 @@ const OUT: &str = "target/validation/jet";
 const D: f64 = 0.01;
 const H: f64 = 0.08;
 
+/// The lowest melt particle's height above the plate, and the mean kinematic viscosity and
+/// downward speed of the melt at mid-height (4 D to 6 D above the plate), where the column
+/// falls freely: what shear thinning changes.
+fn column_state(sim: &Simulation) -> (f64, f64, f64) {
+    let f = sim.fluid();
+    let mu = sim.dynamic_viscosity();
+    let (mut lowest, mut nu, mut w, mut n) = (f64::MAX, 0.0, 0.0, 0usize);
+    for (i, (p, &k)) in f.pos.iter().zip(&f.kind).enumerate() {
+        if k != kind::FLUID {
+            continue;
+        }
+        let z = p.z as f64;
+        lowest = lowest.min(z);
+        if (4.0 * D..6.0 * D).contains(&z) {
+            nu += (mu[i] / f.rho[i]) as f64;
+            w -= f.vel[i].z as f64;
+            n += 1;
+        }
+    }
+    let n = n.max(1) as f64;
+    (lowest, nu / n, w / n)
+}
+
 /// The buckling measure of the current state.
 pub fn buckling_measure(sim: &Simulation) -> f64 {
     let f = sim.fluid();
@@ -57,15 +80,18 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
     ];
     let _ = writeln!(
         md,
-        "| jet | particles | steps | wall time (s) | largest measure | onset (measure > 0.5), s |\n|---|---|---|---|---|---|"
+        "| jet | particles | steps | wall time (s) | largest measure | onset (measure > 0.5), s | reaches the plate, s | mid-height nu, m^2/s | mid-height speed, m/s |\n|---|---|---|---|---|---|---|---|---|"
     );
     let mut series = Vec::new();
     let mut found = Vec::new();
     let mut results = Vec::new();
     for (i, (label, file)) in cases.iter().enumerate() {
         let scene = Scene::load(Path::new(file), &[])?;
+        let nu0 = scene.viscosity.nu_max() as f64;
         let out = PathBuf::from(OUT).join(Path::new(file).file_stem().unwrap());
         let mut samples: Vec<(f64, f64)> = Vec::new();
+        // (time, lowest melt height, mid-height nu, mid-height downward speed) per frame.
+        let mut column: Vec<(f64, f64, f64, f64)> = Vec::new();
         let t_end = scene.t_end as f64;
         let dx = scene.dx as f64;
         let mut views = SideViews::at(&[0.2, 0.4, 0.6, 0.8, 1.0].map(|f| f * t_end));
@@ -75,6 +101,8 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
         };
         let summary = run(scene, &opts, |sim| {
             samples.push((sim.time() as f64, buckling_measure(sim)));
+            let (lowest, nu, w) = column_state(sim);
+            column.push((sim.time() as f64, lowest, nu, w));
             views.offer(sim);
         })?;
         let stem = Path::new(file).file_stem().unwrap().to_string_lossy();
@@ -89,26 +117,34 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
         )?;
         let largest = samples.iter().map(|s| s.1).fold(0.0, f64::max);
         let onset = samples.iter().find(|s| s.1 > 0.5).map(|s| s.0);
+        // The jet reaches the plate when its lowest melt particle is within 2 dx of it.
+        let reached = column.iter().find(|c| c.1 < 2.0 * dx).map(|c| c.0);
+        // Mid-height viscosity and speed, averaged over the frames from 0.1 s to the end.
+        let falling: Vec<_> = column.iter().filter(|c| c.0 >= 0.1 && c.2 > 0.0).collect();
+        let k = falling.len().max(1) as f64;
+        let nu_mid = falling.iter().map(|c| c.2).sum::<f64>() / k;
+        let w_mid = falling.iter().map(|c| c.3).sum::<f64>() / k;
         let _ = writeln!(
             md,
-            "| {label} | {} | {} | {:.0} | {largest:.3} | {} |",
+            "| {label} | {} | {} | {:.0} | {largest:.3} | {} | {} | {nu_mid:.2e} | {w_mid:.3} |",
             summary.particles.fluid,
             summary.steps,
             summary.wall_time_s,
-            onset.map_or("none".into(), |t| format!("{t:.3}"))
+            onset.map_or("none".into(), |t| format!("{t:.3}")),
+            reached.map_or("never".into(), |t| format!("{t:.3}")),
         );
         println!(
             "metric jet case={label:?} largest={largest:.4} onset={onset:?} wall_s={:.1}",
             summary.wall_time_s
         );
-        results.push(serde_json::json!({"jet": label, "largest_measure": largest, "onset_s": onset, "samples": samples, "wall_time_s": summary.wall_time_s, "steps": summary.steps}));
+        results.push(serde_json::json!({"jet": label, "largest_measure": largest, "onset_s": onset, "reaches_plate_s": reached, "mid_height_nu": nu_mid, "mid_height_speed": w_mid, "samples": samples, "wall_time_s": summary.wall_time_s, "steps": summary.steps}));
         series.push(Series {
             label: label.to_string(),
             points: samples.clone(),
             markers: false,
             colour: i,
         });
-        found.push((largest, onset));
+        found.push((largest, onset, reached, nu_mid, w_mid, nu0));
     }
     xy(
         &PathBuf::from(OUT).join("buckling.svg"),
@@ -135,11 +171,25 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
     ];
     let _ = writeln!(
         md,
-        "\n![buckling](buckling.svg)\n\nSide views: ![Re 0.25](side_jet_buckling.svg) ![Re 2](side_jet_buckling_re2.svg) ![Cross](side_jet_buckling_cross.svg)\n\nCross against the Newtonian nu0 jet: largest measure {:.3} against {:.3}, onset {} against {}. Frames (ParaView): `{OUT}/<scene>/particles.pvd`.",
+        "\n![buckling](buckling.svg)\n\nSide views: ![Re 0.25](side_jet_buckling.svg) ![Re 2](side_jet_buckling_re2.svg) ![Cross](side_jet_buckling_cross.svg)\n\n\
+         Cross against the Newtonian nu0 jet: largest measure {:.3} against {:.3}, onset {} against {}. \
+         Why: the falling column is stretched (and sheared where it leaves the nozzle), and the Cross \
+         melt thins there: its mean viscosity at mid-height is {:.2e} m^2/s, {:.0} % of nu0, so the \
+         column resists its own weight less, falls at {:.3} m/s against {:.3} m/s and reaches the plate \
+         at {} against {}. Buckling is driven by the compression of the column above the plate and \
+         resisted by its viscous bending stiffness; a thinner melt arriving faster is compressed \
+         harder and resists bending less (its local Re = U D / nu is higher, though, which works the \
+         other way). Frames (ParaView): `{OUT}/<scene>/particles.pvd`.",
         found[2].0,
         found[0].0,
         found[2].1.map_or("none".into(), |t| format!("{t:.3} s")),
         found[0].1.map_or("none".into(), |t| format!("{t:.3} s")),
+        found[2].3,
+        100.0 * found[2].3 / found[2].5,
+        found[2].4,
+        found[0].4,
+        found[2].2.map_or("never".into(), |t| format!("{t:.3} s")),
+        found[0].2.map_or("never".into(), |t| format!("{t:.3} s")),
     );
     Outcome::finish("jet", OUT, md, checks, results)
 }
