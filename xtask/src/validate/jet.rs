@@ -171,25 +171,74 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
     ];
     let _ = writeln!(
         md,
-        "\n![buckling](buckling.svg)\n\nSide views: ![Re 0.25](side_jet_buckling.svg) ![Re 2](side_jet_buckling_re2.svg) ![Cross](side_jet_buckling_cross.svg)\n\n\
-         Cross against the Newtonian nu0 jet: largest measure {:.3} against {:.3}, onset {} against {}. \
-         Why: the falling column is stretched (and sheared where it leaves the nozzle), and the Cross \
-         melt thins there: its mean viscosity at mid-height is {:.2e} m^2/s, {:.0} % of nu0, so the \
-         column resists its own weight less, falls at {:.3} m/s against {:.3} m/s and reaches the plate \
-         at {} against {}. Buckling is driven by the compression of the column above the plate and \
-         resisted by its viscous bending stiffness; a thinner melt arriving faster is compressed \
-         harder and resists bending less (its local Re = U D / nu is higher, though, which works the \
-         other way). Frames (ParaView): `{OUT}/<scene>/particles.pvd`.",
-        found[2].0,
-        found[0].0,
-        found[2].1.map_or("none".into(), |t| format!("{t:.3} s")),
-        found[0].1.map_or("none".into(), |t| format!("{t:.3} s")),
-        found[2].3,
-        100.0 * found[2].3 / found[2].5,
-        found[2].4,
-        found[0].4,
-        found[2].2.map_or("never".into(), |t| format!("{t:.3} s")),
-        found[0].2.map_or("never".into(), |t| format!("{t:.3} s")),
+        "\n![buckling](buckling.svg)\n\nSide views: ![Re 0.25](side_jet_buckling.svg) ![Re 2](side_jet_buckling_re2.svg) ![Cross](side_jet_buckling_cross.svg)\n\n{}\n\nFrames (ParaView): `{OUT}/<scene>/particles.pvd`.",
+        cross_explained(&found[0], &found[2]),
     );
     Outcome::finish("jet", OUT, md, checks, results)
+}
+
+/// What a jet run gives the report: largest measure, onset time, time to reach the plate,
+/// mid-height viscosity and downward speed, and nu0 of its scene.
+type JetFigures = (f64, Option<f64>, Option<f64>, f64, f64, f64);
+
+/// The Cross jet against the Newtonian nu0 jet, explained from the measured figures: shear
+/// thinning lowers the column's viscosity, so it falls faster, and its local Reynolds number
+/// `w D / nu` rises toward Cruickshank's limit of 1.2, above which a jet does not buckle.
+fn cross_explained(newtonian: &JetFigures, cross: &JetFigures) -> String {
+    let when = |t: Option<f64>, never: &str| t.map_or(never.to_string(), |t| format!("{t:.3} s"));
+    let re = |f: &JetFigures| f.4 * D / f.3;
+    let (re_n, re_c) = (re(newtonian), re(cross));
+    let onset = match (cross.1, newtonian.1) {
+        (Some(c), Some(n)) if c > n => "later",
+        (Some(c), Some(n)) if c < n => "earlier",
+        (Some(_), Some(_)) => "at the same time",
+        (Some(_), None) => "where the Newtonian jet does not",
+        (None, Some(_)) => "not at all",
+        (None, None) => "no more than the Newtonian jet",
+    };
+    let amplitude = if cross.0 < newtonian.0 {
+        "less"
+    } else {
+        "more"
+    };
+    format!(
+        "Cross against the Newtonian nu0 jet: largest measure {:.3} against {:.3}, onset {} against {}: \
+         the Cross jet buckles {onset}, and {amplitude} by t = 0.5 s. Why: the falling column is \
+         stretched (and sheared where it leaves the nozzle), and the Cross melt thins there: its \
+         mean viscosity at mid-height is {:.2e} m^2/s, {:.0} % of nu0, so the column resists its own \
+         weight less, falls at {:.3} m/s against {:.3} m/s and reaches the plate at {} against {}. \
+         Its local Reynolds number at mid-height, w D / nu, is {re_c:.2} against {re_n:.2}: nearer \
+         Cruickshank's limit of 1.2, beyond which inertia keeps a jet straight. A faster, thinner \
+         column is compressed harder where it lands, which works the other way; the measured onset \
+         and amplitude say which wins.",
+        cross.0,
+        newtonian.0,
+        when(cross.1, "none"),
+        when(newtonian.1, "none"),
+        cross.3,
+        100.0 * cross.3 / cross.5,
+        cross.4,
+        newtonian.4,
+        when(cross.2, "never"),
+        when(newtonian.2, "never"),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The sentence from session 8's run (D/dx = 8): the Cross jet buckles later and less.
+    #[test]
+    fn cross_explanation_follows_the_figures() {
+        let newtonian = (0.884, Some(0.400), Some(0.250), 2.0e-2, 0.298, 2.0e-2);
+        let cross = (0.503, Some(0.475), Some(0.200), 1.66e-2, 0.459, 2.0e-2);
+        let text = cross_explained(&newtonian, &cross);
+        println!("{text}");
+        assert!(text.contains("buckles later, and less"), "{text}");
+        assert!(text.contains("83 % of nu0"), "{text}");
+        assert!(text.contains("is 0.28 against 0.15"), "{text}");
+        let text = cross_explained(&cross, &newtonian);
+        assert!(text.contains("buckles earlier, and more"), "{text}");
+    }
 }
