@@ -101,11 +101,12 @@ fn re2_jet_reaches_the_plate_straight_with_the_mass_it_released() {
         run.released
     );
     // Free fall from 0.5 m/s over 8 D takes 0.107 s; viscous drag only slows it. The jet
-    // leaves the nozzle swollen and slowed (at D/dx = 8, radius 6.2 mm at 0.33 m/s: the lid's
-    // wall layers hold back its rim), and 80 mm at 0.33 m/s take 0.24 s. Measured 0.182 s.
+    // leaves the nozzle swollen and slowed (at D/dx = 8, radius 6.2 mm at 0.33 m/s; likely the
+    // lid's wall layers holding back its rim), and 80 mm at 0.33 m/s take 0.24 s. Measured
+    // 0.182 s.
     let t = run.reached_at.expect("the jet reached the plate");
     assert!((0.09..0.25).contains(&t), "reached the plate at {t} s");
-    // Measured 0.32 D (sampled every 0.025 s); 0.5 D is buckling.
+    // Measured 0.313 D; 0.5 D is buckling.
     assert!(
         run.late_measure < 0.5,
         "the Re = 2 jet buckled: {:.3} D",
@@ -117,7 +118,7 @@ fn re2_jet_reaches_the_plate_straight_with_the_mass_it_released() {
 fn re025_jet_buckles() {
     let run = run_jet("jet_buckling.json");
     assert!(run.reached_at.is_some(), "the jet never reached the plate");
-    // Measured 0.65 D (sampled every 0.025 s; 0.24 D with the Morris viscous form).
+    // Measured 0.640 D (0.24 D with the Morris viscous form, from frames every 0.025 s).
     assert!(
         run.late_measure > 0.5,
         "the Re = 0.25 jet did not buckle: {:.3} D",

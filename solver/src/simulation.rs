@@ -907,20 +907,21 @@ impl Simulation {
                 else { pick!($f [$($done,)* false] $($rest),*) }
             };
         }
+        // The viscous form as the next compile-time parameter, then the flags.
         use momentum::visc::{CENTRAL, MORRIS, STRESS};
-        match (consistent, scene.viscous_form) {
-            (true, ViscousForm::Morris) => pick!(confined [true, MORRIS] diffusion),
-            (true, ViscousForm::Central) => pick!(confined [true, CENTRAL] diffusion),
-            (true, ViscousForm::Stress) => pick!(confined [true, STRESS] diffusion),
-            (false, ViscousForm::Morris) => {
-                pick!(call [false, MORRIS] diffusion, feat.artificial_stress, av)
-            }
-            (false, ViscousForm::Central) => {
-                pick!(call [false, CENTRAL] diffusion, feat.artificial_stress, av)
-            }
-            (false, ViscousForm::Stress) => {
-                pick!(call [false, STRESS] diffusion, feat.artificial_stress, av)
-            }
+        macro_rules! form {
+            ($f:ident [$($done:tt),*] $($rest:expr),*) => {
+                match scene.viscous_form {
+                    ViscousForm::Morris => pick!($f [$($done,)* MORRIS] $($rest),*),
+                    ViscousForm::Central => pick!($f [$($done,)* CENTRAL] $($rest),*),
+                    ViscousForm::Stress => pick!($f [$($done,)* STRESS] $($rest),*),
+                }
+            };
+        }
+        if consistent {
+            form!(confined [true] diffusion)
+        } else {
+            form!(call [false] diffusion, feat.artificial_stress, av)
         }
         let t_momentum = clock.elapsed();
         if feat.xsph {
@@ -934,25 +935,13 @@ impl Simulation {
         t.other += clock.elapsed() - t_momentum;
     }
 
-    /// How much faster than `nu` the viscous term diffuses its fastest mode. The central form
-    /// tends to `nu (lap v + 2 grad div v)`: a longitudinal wave decays at `3 nu k^2`, so its
-    /// stable step is a third of the Morris form's (measured: the Re = 0.25 jet at the Morris
-    /// form's viscous step grew a lateral wobble at its falling tip, 0.65 D at 0.075 s, and
-    /// blew up at 0.107 s; with a third of the step it stays straight).
-    fn viscous_dt_scale(&self) -> Real {
-        match self.scene.viscous_form {
-            ViscousForm::Central => 3.0,
-            ViscousForm::Morris | ViscousForm::Stress => 1.0,
-        }
-    }
-
     fn update_dt(&mut self) {
         let (dt, limit) = stable_dt(
             &self.scene.time_step,
             self.kernel.h(),
             self.scene.eos.sound_speed(),
             self.stats.v_max,
-            self.scene.viscosity.nu_max() * self.viscous_dt_scale(),
+            self.scene.viscosity.nu_max() * self.scene.viscous_form.fastest_decay(),
             self.stats.a_max,
         );
         self.dt = dt;

@@ -577,22 +577,22 @@ mod tests {
             (
                 "plain",
                 worst(
-                    &state.rates::<false, 0, false, false, false>(),
-                    &state.rates::<false, 0, false, true, false>(),
+                    &state.rates::<false, { visc::MORRIS }, false, false, false>(),
+                    &state.rates::<false, { visc::MORRIS }, false, true, false>(),
                 ),
             ),
             (
                 "AV + diffusion",
                 worst(
-                    &state.rates::<false, 0, true, false, true>(),
-                    &state.rates::<false, 0, true, true, true>(),
+                    &state.rates::<false, { visc::MORRIS }, true, false, true>(),
+                    &state.rates::<false, { visc::MORRIS }, true, true, true>(),
                 ),
             ),
             (
                 "consistent pressure",
                 worst(
-                    &state.rates::<true, 0, false, false, false>(),
-                    &state.rates::<true, 0, false, true, false>(),
+                    &state.rates::<true, { visc::MORRIS }, false, false, false>(),
+                    &state.rates::<true, { visc::MORRIS }, false, true, false>(),
                 ),
             ),
             (
@@ -655,7 +655,9 @@ mod tests {
         let run = |ctx: &StepContext<'_, NoWrap>, wall: &WallView<'_>| {
             let mut acc = vec![Vec3::zeros(); n];
             let mut drho = vec![0.0; n];
-            rates::<NoWrap, false, 0, false, false, true>(ctx, &fluid, wall, &mut acc, &mut drho);
+            rates::<NoWrap, false, { visc::MORRIS }, false, false, true>(
+                ctx, &fluid, wall, &mut acc, &mut drho,
+            );
             (acc, drho)
         };
         let (with, without) = (run(&ctx, &wall), run(&bare, &WallView::none()));
@@ -733,16 +735,9 @@ mod tests {
     }
 
     /// Viscous rates (no pressure: p = 0) of a cube of `n^3` particles on a unit lattice
-    /// (h = dx = 1, rho = m = 1, mu = 1) moving with `vel`: positions and accelerations.
+    /// (dx = 1, rho = m = 1, mu = 1, smoothing length `h` spacings) moving with `vel`: positions
+    /// and accelerations.
     fn lattice_rates<const VISC: u8>(
-        n: usize,
-        vel: impl Fn(&Vec3) -> Vec3,
-    ) -> (Vec<Vec3>, Vec<Vec3>) {
-        lattice_rates_h::<VISC>(n, 1.0, vel)
-    }
-
-    /// As [`lattice_rates`] with smoothing length `h` (in spacings).
-    fn lattice_rates_h<const VISC: u8>(
         n: usize,
         h: Real,
         vel: impl Fn(&Vec3) -> Vec3,
@@ -815,9 +810,9 @@ mod tests {
         for (form, h, bound) in cases {
             let rates = |vel: &dyn Fn(&Vec3) -> Vec3| {
                 if form == "Morris" {
-                    at_centre(n, lattice_rates_h::<{ visc::MORRIS }>(n, h, vel))
+                    at_centre(n, lattice_rates::<{ visc::MORRIS }>(n, h, vel))
                 } else {
-                    at_centre(n, lattice_rates_h::<{ visc::CENTRAL }>(n, h, vel))
+                    at_centre(n, lattice_rates::<{ visc::CENTRAL }>(n, h, vel))
                 }
             };
             let (a_shear, a_stretch) = (rates(&shear), rates(&stretch));
@@ -844,8 +839,8 @@ mod tests {
         let spin = |x: &Vec3| omega.cross(&(x - c));
         let worst =
             |(_, acc): (Vec<Vec3>, Vec<Vec3>)| acc.iter().map(|a| a.norm()).fold(0.0, Real::max);
-        let central = worst(lattice_rates::<{ visc::CENTRAL }>(n, spin));
-        let morris = worst(lattice_rates::<{ visc::MORRIS }>(n, spin));
+        let central = worst(lattice_rates::<{ visc::CENTRAL }>(n, 1.0, spin));
+        let morris = worst(lattice_rates::<{ visc::MORRIS }>(n, 1.0, spin));
         println!("rigid rotation |omega| = {:.2}: largest acceleration, central {central:.2e}, Morris {morris:.2e}", omega.norm());
         assert!(central < 1e-12, "{central}");
         assert!(morris > 0.1 * omega.norm(), "{morris}");
@@ -917,7 +912,7 @@ mod term_tests {
             kind: &wk,
         };
         let (mut acc, mut drho) = (vec![Vec3::zeros(); 2], vec![0.0; 2]);
-        rates::<NoWrap, false, 0, DIFFUSION, false, false>(
+        rates::<NoWrap, false, { visc::MORRIS }, DIFFUSION, false, false>(
             &ctx, &fluid, &wall, &mut acc, &mut drho,
         );
         (acc, drho)

@@ -296,6 +296,20 @@ pub enum ViscousForm {
     Stress,
 }
 
+impl ViscousForm {
+    /// How much faster than `nu k^2` the form damps its fastest mode, for the viscous time step.
+    /// The central form tends to `nu (lap v + 2 grad div v)`: a longitudinal wave decays at
+    /// `3 nu k^2`, so its stable step is a third of the Morris form's (measured: the Re = 0.25
+    /// jet at the Morris form's viscous step grew a lateral wobble at its falling tip, 0.65 D at
+    /// 0.075 s, and blew up at 0.107 s; with a third of the step it stays straight).
+    pub fn fastest_decay(self) -> crate::math::Real {
+        match self {
+            ViscousForm::Central => 3.0,
+            ViscousForm::Morris | ViscousForm::Stress => 1.0,
+        }
+    }
+}
+
 #[derive(Debug, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct RawMomentum {

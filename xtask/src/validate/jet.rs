@@ -144,7 +144,14 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
             markers: false,
             colour: i,
         });
-        found.push((largest, onset, reached, nu_mid, w_mid, nu0));
+        found.push(JetFigures {
+            largest,
+            onset,
+            reached,
+            nu_mid,
+            w_mid,
+            nu0,
+        });
     }
     xy(
         &PathBuf::from(OUT).join("buckling.svg"),
@@ -157,16 +164,16 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
         (
             format!(
                 "Re = 0.25 buckles (largest measure {:.3} > 0.5)",
-                found[0].0
+                found[0].largest
             ),
-            found[0].0 > 0.5,
+            found[0].largest > 0.5,
         ),
         (
             format!(
                 "Re = 2 does not buckle (largest measure {:.3} <= 0.5)",
-                found[1].0
+                found[1].largest
             ),
-            found[1].0 <= 0.5,
+            found[1].largest <= 0.5,
         ),
     ];
     let _ = writeln!(
@@ -177,18 +184,30 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
     Outcome::finish("jet", OUT, md, checks, results)
 }
 
-/// What a jet run gives the report: largest measure, onset time, time to reach the plate,
-/// mid-height viscosity and downward speed, and nu0 of its scene.
-type JetFigures = (f64, Option<f64>, Option<f64>, f64, f64, f64);
+/// What a jet run gives the report.
+struct JetFigures {
+    /// Largest buckling measure, over D.
+    largest: f64,
+    /// First frame time with a measure above 0.5, s.
+    onset: Option<f64>,
+    /// First frame time with melt within 2 dx of the plate, s.
+    reached: Option<f64>,
+    /// Mean kinematic viscosity at mid-height from 0.1 s on, m^2/s.
+    nu_mid: f64,
+    /// Mean downward speed at mid-height from 0.1 s on, m/s.
+    w_mid: f64,
+    /// The scene's nu0 (its largest viscosity), m^2/s.
+    nu0: f64,
+}
 
 /// The Cross jet against the Newtonian nu0 jet, explained from the measured figures: shear
 /// thinning lowers the column's viscosity, so it falls faster, and its local Reynolds number
 /// `w D / nu` rises toward Cruickshank's limit of 1.2, above which a jet does not buckle.
 fn cross_explained(newtonian: &JetFigures, cross: &JetFigures) -> String {
     let when = |t: Option<f64>, never: &str| t.map_or(never.to_string(), |t| format!("{t:.3} s"));
-    let re = |f: &JetFigures| f.4 * D / f.3;
+    let re = |f: &JetFigures| f.w_mid * D / f.nu_mid;
     let (re_n, re_c) = (re(newtonian), re(cross));
-    let onset = match (cross.1, newtonian.1) {
+    let onset = match (cross.onset, newtonian.onset) {
         (Some(c), Some(n)) if c > n => "later",
         (Some(c), Some(n)) if c < n => "earlier",
         (Some(_), Some(_)) => "at the same time",
@@ -196,7 +215,7 @@ fn cross_explained(newtonian: &JetFigures, cross: &JetFigures) -> String {
         (None, Some(_)) => "not at all",
         (None, None) => "no more than the Newtonian jet",
     };
-    let amplitude = if cross.0 < newtonian.0 {
+    let amplitude = if cross.largest < newtonian.largest {
         "less"
     } else {
         "more"
@@ -211,16 +230,16 @@ fn cross_explained(newtonian: &JetFigures, cross: &JetFigures) -> String {
          Cruickshank's limit of 1.2, beyond which inertia keeps a jet straight. A faster, thinner \
          column is compressed harder where it lands, which works the other way; the measured onset \
          and amplitude say which wins.",
-        cross.0,
-        newtonian.0,
-        when(cross.1, "none"),
-        when(newtonian.1, "none"),
-        cross.3,
-        100.0 * cross.3 / cross.5,
-        cross.4,
-        newtonian.4,
-        when(cross.2, "never"),
-        when(newtonian.2, "never"),
+        cross.largest,
+        newtonian.largest,
+        when(cross.onset, "none"),
+        when(newtonian.onset, "none"),
+        cross.nu_mid,
+        100.0 * cross.nu_mid / cross.nu0,
+        cross.w_mid,
+        newtonian.w_mid,
+        when(cross.reached, "never"),
+        when(newtonian.reached, "never"),
     )
 }
 
@@ -231,8 +250,16 @@ mod tests {
     /// The sentence from session 8's run (D/dx = 8): the Cross jet buckles later and less.
     #[test]
     fn cross_explanation_follows_the_figures() {
-        let newtonian = (0.884, Some(0.400), Some(0.250), 2.0e-2, 0.298, 2.0e-2);
-        let cross = (0.503, Some(0.475), Some(0.200), 1.66e-2, 0.459, 2.0e-2);
+        let figures = |largest, onset, reached, nu_mid, w_mid| JetFigures {
+            largest,
+            onset: Some(onset),
+            reached: Some(reached),
+            nu_mid,
+            w_mid,
+            nu0: 2.0e-2,
+        };
+        let newtonian = figures(0.884, 0.400, 0.250, 2.0e-2, 0.298);
+        let cross = figures(0.503, 0.475, 0.200, 1.66e-2, 0.459);
         let text = cross_explained(&newtonian, &cross);
         println!("{text}");
         assert!(text.contains("buckles later, and less"), "{text}");
