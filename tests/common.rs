@@ -49,7 +49,7 @@ pub fn pipe_errors(
     scale: f64,
     reference: impl Fn(f64, f64) -> f64,
 ) -> Vec<FrameError> {
-    let dx = scene.dx as f64;
+    let dx = scene.geometry.dx as f64;
     let opts = RunOptions {
         out_dir: None,
         progress: Progress::Quiet,

@@ -12,7 +12,7 @@ use sprue_tests::scene;
 #[test]
 fn dam_break_surge_runs_along_the_floor_inside_the_tank() {
     let sc = scene("dam_break.json", &["t_end=0.15"]);
-    let dx = sc.dx as f64;
+    let dx = sc.geometry.dx as f64;
     let mut sim = Simulation::new(sc).unwrap_or_else(|e| panic!("{e}"));
     let n = sim.fluid().len();
     let front = |sim: &Simulation| {

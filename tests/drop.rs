@@ -31,7 +31,7 @@ fn drop_spreads_evenly_and_stays_above_the_plate() {
     let mut widths = Vec::new();
     for name in ["drop.json", "drop_cross.json"] {
         let sc = scene(name, &["dx=2e-3", "t_end=0.02"]);
-        let dx = sc.dx as f64;
+        let dx = sc.geometry.dx as f64;
         let mut sim = Simulation::new(sc).unwrap_or_else(|e| panic!("{e}"));
         let n = sim.fluid().len();
         let mut lowest = f64::MAX;
@@ -128,7 +128,7 @@ fn clamping_wall_tension_keeps_the_re_50_drop_stable() {
 fn shifting_keeps_the_cross_drop_from_pairing_up() {
     let paired = |shifting: &str| {
         let sc = scene("drop_cross.json", &[shifting, "t_end=0.01"]);
-        let dx = sc.dx as f64;
+        let dx = sc.geometry.dx as f64;
         let mut sim = Simulation::new(sc).unwrap_or_else(|e| panic!("{e}"));
         while sim.time() < 0.01 {
             sim.step(sprue::math::Real::MAX)

@@ -24,8 +24,8 @@ fn thin_plate_inflow_mass_balance_no_leak_and_monotone_fill_times() {
     let out = std::env::temp_dir().join(format!("sprue-fill-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let sc = scene("thin_plate.json", &["t_end=0.02", "output.interval=0.01"]);
-    let (dx, rho0) = (sc.dx as f64, sc.rho0 as f64);
-    let inflow = sc.inflow.unwrap();
+    let (dx, rho0) = (sc.geometry.dx as f64, sc.material.rho0 as f64);
+    let inflow = sc.process.inflow.unwrap();
     let mut last = (0.0, 0.0, 0, 0usize);
     let mut packing = 0.0;
     let opts = RunOptions {

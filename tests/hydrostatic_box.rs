@@ -31,7 +31,7 @@ fn closed_cube_settles_to_hydrostatic_pressure() {
     std::fs::write(dir.join("cube.obj"), CUBE_OBJ).unwrap();
     std::fs::write(dir.join("scene.json"), SCENE).unwrap();
     let scene = Scene::load(&dir.join("scene.json"), &[]).unwrap_or_else(|e| panic!("{e}"));
-    let eos = scene.eos;
+    let eos = scene.material.eos;
     let mut last = (0.0, 0.0, 0.0, 0.0);
     let summary = run(
         scene,

@@ -31,7 +31,7 @@ fn pipe(no_slip: &str, sim_out: &mut Option<String>) -> (Vec<f64>, u64) {
         "poiseuille_viscous.json",
         &["dx=1.25e-4", &format!("walls.no_slip=\"{no_slip}\"")],
     );
-    let dx = sc.dx as f64;
+    let dx = sc.geometry.dx as f64;
     let mut errs = Vec::new();
     let t0 = std::time::Instant::now();
     let summary = run(sc, &quiet(), |sim: &Simulation| {

@@ -22,7 +22,7 @@ fn assert_mentions(msg: &str, parts: &[&str]) {
 #[test]
 fn the_good_scene_loads() {
     let s = Scene::from_json(GOOD, "poiseuille.json", &[]).unwrap();
-    assert_eq!(s.dx, 1.25e-4);
+    assert_eq!(s.geometry.dx, 1.25e-4);
     assert_eq!(s.output.times, vec![0.05, 0.1, 0.2, 0.5, 1.0]);
 }
 
@@ -233,11 +233,14 @@ fn the_implicit_step_refuses_what_it_does_not_yet_do() {
         "fluid.viscosity.nu=1",
         "body_force=[0,0,4000]",
     ]);
-    let settings = s.solver.implicit().expect("implicit");
+    let settings = s.method.solver.implicit().expect("implicit");
     assert_eq!((settings.tolerance, settings.max_iterations), (1e-6, 2000));
     assert!(settings.rotational);
     let s = ok(&[r#"solver={"kind":"implicit","tolerance":1e-8,"max_iterations":50}"#]);
-    assert_eq!(s.solver.implicit().map(|i| i.max_iterations), Some(50));
+    assert_eq!(
+        s.method.solver.implicit().map(|i| i.max_iterations),
+        Some(50)
+    );
     // A free surface and an inflow are refused, naming the field.
     let msg = error_with(&[
         "solver=implicit",
@@ -272,6 +275,8 @@ fn the_implicit_step_refuses_what_it_does_not_yet_do() {
     assert_mentions(&msg, &["fluid.viscosity.model", "shear-dependent"]);
     let msg = error_with(&["solver=implicit", "xsph=0.5"]);
     assert_mentions(&msg, &["`xsph`", "solver = explicit"]);
+    let msg = error_with(&["solver=implicit", "walls.tension=false"]);
+    assert_mentions(&msg, &["`walls.tension`", "solver = explicit"]);
     // Its own settings.
     let msg = error_with(&[r#"solver={"kind":"implicit","tolerance":2}"#]);
     assert_mentions(&msg, &["solver.tolerance", "(0, 1)"]);

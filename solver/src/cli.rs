@@ -222,23 +222,40 @@ fn check(scene: &Scene) -> anyhow::Result<()> {
     println!(
         "h          {:.4e} m (h/dx = {}), support {:.4e} m",
         scene.h(),
-        scene.h_over_dx,
+        scene.geometry.h_over_dx,
         3.0 * scene.h()
     );
-    println!(
-        "c          {:.4e} m/s (u_ref {:.3e} m/s, Mach {:.3})",
-        scene.eos.sound_speed(),
-        scene.u_ref,
-        scene.u_ref / scene.eos.sound_speed()
-    );
+    match (scene.method.solver.implicit(), sim.solve_log()) {
+        (Some(s), Some(log)) => {
+            let viscous = log.viscous_solver.map_or("none", |v| v.name());
+            println!(
+                "solver     implicit, incompressible (eos not used): viscous solve {viscous}, \
+                 tolerance {:.0e}, at most {} iterations, rotational pressure correction {}",
+                s.tolerance, s.max_iterations, s.rotational
+            );
+            let nu = scene.material.viscosity.nu_max();
+            if nu > 0.0 {
+                println!(
+                    "explicit   its viscous limit would be dt = {:.4e} s",
+                    scene.method.time_step.viscous * scene.h() * scene.h() / nu
+                );
+            }
+        }
+        _ => println!(
+            "c          {:.4e} m/s (u_ref {:.3e} m/s, Mach {:.3})",
+            scene.material.eos.sound_speed(),
+            scene.process.u_ref,
+            scene.process.u_ref / scene.material.eos.sound_speed()
+        ),
+    }
     println!("pipeline   {}", sim.pipeline());
     println!("first dt   {dt:.4e} s, set by the {limit} limit");
     let fill_time = crate::run::expected_fill_time(&sim);
-    let horizon = fill_time.unwrap_or(scene.t_end);
+    let horizon = fill_time.unwrap_or(scene.time.t_end);
     let steps = (horizon / dt).ceil();
     match fill_time {
         Some(t) => println!("steps      about {steps} to the expected fill time V/Q = {t:.4} s"),
-        None => println!("steps      about {steps} to t_end = {} s", scene.t_end),
+        None => println!("steps      about {steps} to t_end = {} s", scene.time.t_end),
     }
     println!("frames     {}", scene.output.times.len() + 1);
     let start = time_steps(&mut sim)?;
@@ -247,9 +264,9 @@ fn check(scene: &Scene) -> anyhow::Result<()> {
         // of a step with it: time a step of the full cavity too, and take the mean of the two
         // (the cost is linear in the particle count, and the count nearly linear in time).
         let mut full_scene = scene.clone();
-        full_scene.initial = crate::scene::InitialFill::Full;
-        full_scene.inflow = None;
-        full_scene.until = crate::scene::Until::TEnd;
+        full_scene.process.initial = crate::scene::InitialFill::Full;
+        full_scene.process.inflow = None;
+        full_scene.time.until = crate::scene::Until::TEnd;
         let mut full = crate::Simulation::new(full_scene)?;
         let when_full = time_steps(&mut full)?;
         println!(

@@ -198,11 +198,11 @@ impl FillMap {
 fn pressures(sim: &Simulation) -> (Real, Real) {
     let f = sim.fluid();
     let eos = sim.eos();
-    let dx = sim.scene().dx;
+    let dx = sim.scene().geometry.dx;
     let mut max_p = Real::MIN;
     let (mut sum, mut n) = (0.0, 0usize);
     let gate = sim.gate();
-    let radius = sim.scene().inflow.map_or(0.0, |i| i.area.sqrt());
+    let radius = sim.scene().process.inflow.map_or(0.0, |i| i.area.sqrt());
     for ((x, &rho), &k) in f.pos.iter().zip(&f.rho).zip(&f.kind) {
         if k != kind::FLUID {
             continue;

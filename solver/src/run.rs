@@ -70,7 +70,7 @@ pub fn run_observed(
 ) -> Result<Summary, SolverError> {
     let start = Instant::now();
     let times = scene.output.times.clone();
-    let t_end = scene.t_end;
+    let t_end = scene.time.t_end;
     let mut sim = Simulation::new(scene)?;
     let mut writer = match out_dir {
         Some(dir) => Some(FrameWriter::new(dir, &sim)?),
@@ -81,12 +81,12 @@ pub fn run_observed(
         w.write_frame(&sim)?;
     }
     on_frame(&sim);
-    let filling = sim.scene().inflow.is_some();
+    let filling = sim.scene().process.inflow.is_some();
     let (until_filled, full_fraction) = (
-        sim.scene().until == Until::Filled,
-        sim.scene().full_fraction,
+        sim.scene().time.until == Until::Filled,
+        sim.scene().time.full_fraction,
     );
-    let mut fill = filling.then(|| FillMap::new(&sim, sim.scene().fill_interval));
+    let mut fill = filling.then(|| FillMap::new(&sim, sim.scene().time.fill_interval));
     if let Some(f) = fill.as_mut() {
         f.update(&sim, full_fraction, true);
     }
@@ -150,7 +150,7 @@ pub fn run_observed(
             w.write_fill(f, sim.time())?;
             w.finish_fill(f)?;
             #[cfg(feature = "svg")]
-            crate::render::write_fill_pictures(w.dir(), f, sim.scene().dx)?;
+            crate::render::write_fill_pictures(w.dir(), f, sim.scene().geometry.dx)?;
         }
         summary.write(&w.dir().join("summary.json"))?;
     }
@@ -163,15 +163,15 @@ pub fn run_observed(
 /// The filling figures of a finished run.
 fn fill_summary(sim: &Simulation, f: &FillMap) -> FillSummary {
     let scene = sim.scene();
-    let inflow = scene.inflow.expect("filling scenes have an inflow");
-    let volume = sim.cavity_nodes().len() as f64 * (scene.dx as f64).powi(3);
+    let inflow = scene.process.inflow.expect("filling scenes have an inflow");
+    let volume = sim.cavity_nodes().len() as f64 * (scene.geometry.dx as f64).powi(3);
     let expected = volume / (inflow.speed as f64 * inflow.area as f64);
-    let unfilled = f.largest_unfilled(scene.dx);
+    let unfilled = f.largest_unfilled(scene.geometry.dx);
     FillSummary {
         fill_time_s: f.filled_at().map(|t| t as f64),
         expected_fill_time_s: expected,
         // A short shot is a run meant to fill that stopped short; a run to t_end just ends.
-        short_shot: f.filled_at().is_none() && scene.until == Until::Filled,
+        short_shot: f.filled_at().is_none() && scene.time.until == Until::Filled,
         fill_fraction: f.fraction() as f64,
         unfilled_fraction: 1.0 - f.fraction() as f64,
         largest_unfilled_centre: unfilled.map(|(c, _)| [c.x as f64, c.y as f64, c.z as f64]),
@@ -244,9 +244,9 @@ fn summarise(
 /// over the gate's flow rate, plus half the ramp. None for scenes that do not fill.
 pub fn expected_fill_time(sim: &Simulation) -> Option<Real> {
     let scene = sim.scene();
-    match scene.inflow {
-        Some(inf) if scene.until == Until::Filled => {
-            let volume = sim.cavity_nodes().len() as Real * scene.dx.powi(3);
+    match scene.process.inflow {
+        Some(inf) if scene.time.until == Until::Filled => {
+            let volume = sim.cavity_nodes().len() as Real * scene.geometry.dx.powi(3);
             Some(volume / (inf.speed * inf.area) + 0.5 * inf.ramp)
         }
         _ => None,

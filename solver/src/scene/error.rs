@@ -1,5 +1,6 @@
 //! Errors in a scene: each names the file, the field and the rule it breaks.
 
+use crate::math::Real;
 use std::path::PathBuf;
 
 /// Why a scene could not be loaded.
@@ -43,4 +44,50 @@ pub enum SceneError {
         /// What is wrong.
         message: String,
     },
+}
+
+/// Builds the [`SceneError::Invalid`] of a rule that a field of `file` breaks, and checks the
+/// rules many fields share.
+pub(super) struct Check<'a> {
+    /// The scene file (or `<embedded>`).
+    pub(super) file: &'a str,
+}
+
+impl Check<'_> {
+    /// The error of `field` = `value` breaking `rule`.
+    pub(super) fn fail(
+        &self,
+        field: &str,
+        value: impl std::fmt::Display,
+        rule: impl Into<String>,
+    ) -> SceneError {
+        SceneError::Invalid {
+            file: self.file.to_string(),
+            field: field.to_string(),
+            value: value.to_string(),
+            rule: rule.into(),
+        }
+    }
+
+    /// A finite, strictly positive number.
+    pub(super) fn positive(&self, field: &str, v: f64, what: &str) -> Result<Real, SceneError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v as Real)
+        } else {
+            Err(self.fail(
+                field,
+                v,
+                format!("{what} must be a positive, finite number"),
+            ))
+        }
+    }
+
+    /// A finite number that is zero or positive.
+    pub(super) fn non_negative(&self, field: &str, v: f64, what: &str) -> Result<Real, SceneError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v as Real)
+        } else {
+            Err(self.fail(field, v, format!("{what} must be zero or positive")))
+        }
+    }
 }

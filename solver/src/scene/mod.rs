@@ -1,86 +1,40 @@
 //! Scenes: what to simulate, loaded from JSON (SI units), overridden from the command line,
 //! then validated into a [`Scene`] that cannot be invalid.
 //!
-//! Parse, then validate, then run: [`raw`] mirrors the file and refuses unknown fields,
-//! [`validate`] checks every physical and numerical rule and names the field that breaks it.
+//! Parse, then validate, then run: [`raw`] mirrors the file and refuses unknown fields; each
+//! group of the scene is validated from it by its own conversion, in its own file, which names
+//! the field that breaks a rule: [`Geometry`] (`geometry.rs`), [`Material`] (`material.rs`),
+//! [`Process`] (`process.rs`), [`Method`] (`method.rs`), [`TimeSpec`] (`time.rs`),
+//! [`OutputSpec`] (`output.rs`); `checks.rs` holds the rules that span groups.
 
+mod checks;
 mod error;
+mod geometry;
+mod material;
+mod method;
+mod output;
+mod process;
 pub mod raw;
 mod solver;
-mod validate;
+mod time;
 
+pub use crate::passes::momentum::{PressureForm, ViscousForm};
 pub use error::SceneError;
-pub use raw::{
-    BoundaryOutput, Field, InitialFill, InitialVelocity, PressureForm, Until, ViscousForm,
-};
+pub use geometry::{Geometry, Shape};
+pub use material::Material;
+pub use method::Method;
+pub use output::{BoundaryOutput, Field, OutputSpec};
+pub use process::{Inflow, InitialFill, InitialVelocity, Process};
 pub use solver::{ImplicitSettings, Solver};
+pub use time::{TimeSpec, Until};
 
-use crate::material::{EquationOfState, ViscosityModel};
-use crate::math::{Real, Vec3};
-use crate::passes::boundary::NoSlip;
-use crate::timestep::TimeStepFactors;
+use crate::math::Real;
+use error::Check;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-/// The mold geometry of a scene.
-#[derive(Clone, Debug)]
-pub enum Geometry {
-    /// A straight pipe along z, periodic in z with period `length`.
-    Pipe {
-        /// Radius, m.
-        radius: Real,
-        /// Length of one period, m.
-        length: Real,
-    },
-    /// An axis-aligned box, m.
-    Box {
-        /// Lower corner, m.
-        min: [f64; 3],
-        /// Upper corner, m.
-        max: [f64; 3],
-        /// An inflow gate on a face, m.
-        gate: Option<sprue_mesher::Gate>,
-    },
-    /// A closed triangle mesh, loaded, checked and scaled to metres.
-    Mesh {
-        /// The file it came from.
-        file: PathBuf,
-        /// The checked surface, m.
-        surface: std::sync::Arc<sprue_mesher::SurfaceMesh>,
-        /// The inflow gate left open in the wall layers, m.
-        gate: Option<sprue_mesher::Gate>,
-    },
-}
-
-impl Geometry {
-    /// The inflow gate, if the geometry has one.
-    pub fn gate(&self) -> Option<&sprue_mesher::Gate> {
-        match self {
-            Geometry::Pipe { .. } => None,
-            Geometry::Box { gate, .. } | Geometry::Mesh { gate, .. } => gate.as_ref(),
-        }
-    }
-}
-
-/// What to write, and when.
-#[derive(Clone, Debug, PartialEq)]
-pub struct OutputSpec {
-    /// Frame times, s, increasing, the last equal to `t_end` (a frame at t = 0 is always written).
-    pub times: Vec<Real>,
-    /// Per-particle arrays to write.
-    pub fields: Vec<Field>,
-    /// How boundary particles are written.
-    pub boundary: BoundaryOutput,
-}
-
-impl OutputSpec {
-    /// Whether `field` is written.
-    pub fn has(&self, field: Field) -> bool {
-        self.fields.contains(&field)
-    }
-}
-
-/// A validated scene.
+/// A validated scene, in groups: what the mold is, what the melt is, what drives it, how the
+/// equations are solved, when the run ends, and what it writes.
 #[derive(Clone, Debug)]
 pub struct Scene {
     /// Short name, used for the default output folder.
@@ -89,116 +43,71 @@ pub struct Scene {
     pub description: String,
     /// Where the scene came from, for messages.
     pub source: String,
-    /// Particle spacing, m.
-    pub dx: Real,
-    /// Smoothing length over particle spacing.
-    pub h_over_dx: Real,
-    /// End time, s.
-    pub t_end: Real,
-    /// Mold geometry.
+    /// The mold and its discretisation: shape, spacing, smoothing length, periodic axes.
     pub geometry: Geometry,
-    /// Periodic axes.
-    pub periodic: [bool; 3],
-    /// Reference density, kg/m^3.
-    pub rho0: Real,
-    /// Viscosity law.
-    pub viscosity: ViscosityModel,
-    /// Equation of state.
-    pub eos: EquationOfState,
-    /// Body force per unit mass (gravity included), m/s^2.
-    pub body_force: Vec3,
-    /// Largest flow speed expected, m/s (given, or estimated), for the Mach-number check.
-    pub u_ref: Real,
-    /// Pressure-gradient form.
-    pub pressure_form: PressureForm,
-    /// Viscous-term form.
-    pub viscous_form: ViscousForm,
-    /// No-slip treatment at walls.
-    pub no_slip: NoSlip,
-    /// Lennard-Jones repulsion from the wall layer.
-    pub wall_repulsion: bool,
-    /// Whether the wall pressure may be negative (false: clamped at zero).
-    pub wall_tension: bool,
-    /// Time-step safety factors.
-    pub time_step: TimeStepFactors,
-    /// Largest `|rho/rho0 - 1|` before the run is stopped as unstable.
-    pub max_density_error: Real,
+    /// The melt: reference density, viscosity law, equation of state.
+    pub material: Material,
+    /// What drives the flow and what it starts from: body force, inflow, the largest speed
+    /// expected, initial fill and velocity.
+    pub process: Process,
+    /// How the equations are solved: pressure and viscous forms, walls, corrections,
+    /// time-step factors, the stability bound.
+    pub method: Method,
+    /// When the run ends: the end time, or once filled.
+    pub time: TimeSpec,
     /// Output schedule and contents.
     pub output: OutputSpec,
-    /// Inflow through the gate.
-    pub inflow: Option<Inflow>,
-    /// Whether the cavity starts full of fluid, empty, or filled inside a shape.
-    pub initial: InitialFill,
-    /// The fluid's velocity at t = 0.
-    pub initial_velocity: InitialVelocity,
-    /// When the run ends.
-    pub until: Until,
-    /// Fill fraction at which the cavity counts as full.
-    pub full_fraction: Real,
-    /// Time between fill-map updates, s.
-    pub fill_interval: Real,
-    /// delta of the delta-SPH density diffusion (0: off).
-    pub density_diffusion: Real,
-    /// XSPH factor epsilon of the drift velocity (0: off).
-    pub xsph: Real,
-    /// Steps between Shepard re-initialisations of the density (0: off).
-    pub density_reinit: u32,
-    /// Coefficient A of the particle shift `-A h |v| dt grad C` after each step (0: off).
-    pub shifting: Real,
-    /// Artificial stress against the tensile instability (off: None).
-    pub artificial_stress: Option<crate::passes::artificial_stress::ArtificialStress>,
-    /// Monaghan's artificial viscosity (alpha, beta) for approaching pairs (off: None).
-    pub artificial_viscosity: Option<(Real, Real)>,
-    /// The time integrator: explicit (default) or implicit.
-    pub solver: Solver,
 }
 
-/// Inflow through the gate (docs/method.md, section 15).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Inflow {
-    /// Speed along the gate's inward normal once the ramp is over, m/s.
-    pub speed: Real,
-    /// Ramp time from zero to `speed`, s (0: none).
-    pub ramp: Real,
-    /// Gate area, m^2.
-    pub area: Real,
+/// Turns a [`raw::RawScene`] into a [`Scene`], group by group. The rules are checked in the
+/// order they always have been, so that a scene that breaks several reports the same first
+/// one: a group whose rules are not contiguous in that order is checked in two steps, the
+/// first returning what the second (`from_raw`) completes.
+fn validate(raw: raw::RawScene, file: &str) -> Result<Scene, SceneError> {
+    let ck = Check { file };
+    let spacing = geometry::spacing(&ck, &raw)?;
+    let t_end = time::t_end(&ck, &raw)?;
+    let geometry = Geometry::from_raw(&ck, &raw, spacing)?;
+    let fluid = material::fluid(&ck, &raw)?;
+    let drive = process::drive(&ck, &raw, &geometry)?;
+    let solver = solver::validate(raw.solver.as_ref(), file)?;
+    let material = Material::from_raw(&ck, &raw, fluid)?;
+    // The sound-speed rules bound the weak compressibility of the explicit step; the implicit
+    // step is incompressible and never uses c.
+    if solver.implicit().is_none() {
+        checks::sound_speed(&ck, &raw, &geometry, &material, &drive)?;
+    }
+    let stepping = method::stepping(&ck, &raw)?;
+    let output = OutputSpec::from_raw(&ck, &raw, t_end)?;
+    let time = TimeSpec::from_raw(&ck, &raw, t_end, &geometry, drive.inflow.as_ref())?;
+    let method = Method::from_raw(&ck, &raw, stepping, solver)?;
+    let process = Process::from_raw(&ck, &raw, drive)?;
+    let scene = Scene {
+        name: raw.name.unwrap_or_else(|| stem(file)),
+        description: raw.description.unwrap_or_default(),
+        source: file.to_string(),
+        geometry,
+        material,
+        process,
+        method,
+        time,
+        output,
+    };
+    solver::check_supported(&scene)?;
+    Ok(scene)
 }
 
-impl Inflow {
-    /// Speed at time `t`, m/s.
-    pub fn speed_at(&self, t: Real) -> Real {
-        if self.ramp > 0.0 && t < self.ramp {
-            self.speed * t / self.ramp
-        } else {
-            self.speed
-        }
-    }
-
-    /// Rate of change of the speed at time `t`, m/s^2.
-    pub fn accel_at(&self, t: Real) -> Real {
-        if self.ramp > 0.0 && t < self.ramp {
-            self.speed / self.ramp
-        } else {
-            0.0
-        }
-    }
-
-    /// Volume injected by time `t`, m^3.
-    pub fn volume_by(&self, t: Real) -> Real {
-        let ramped = if self.ramp > 0.0 {
-            0.5 * self.speed * t.min(self.ramp).powi(2) / self.ramp
-        } else {
-            0.0
-        };
-        let steady = self.speed * (t - self.ramp.max(0.0)).max(0.0);
-        self.area * (ramped + steady)
-    }
+fn stem(file: &str) -> String {
+    std::path::Path::new(file)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scene".into())
 }
 
 impl Scene {
     /// Smoothing length, m.
     pub fn h(&self) -> Real {
-        self.dx * self.h_over_dx
+        self.geometry.h()
     }
 
     /// Loads a scene file and applies `--set KEY=VALUE` overrides before validating.
@@ -232,7 +141,7 @@ impl Scene {
                 message: e.into_inner().to_string(),
             }
         })?;
-        validate::validate(raw, source)
+        validate(raw, source)
     }
 }
 
@@ -287,4 +196,42 @@ fn apply_override(root: &mut Value, assignment: &str) -> Result<(), SceneError> 
         };
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The field named by the error of the pipe scene with `overrides`.
+    fn first_error(overrides: &[&str]) -> String {
+        let text = include_str!("../../../molds/poiseuille.json");
+        let ov: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        match Scene::from_json(text, "poiseuille.json", &ov) {
+            Err(SceneError::Invalid { field, .. }) => field,
+            other => panic!("{overrides:?}: {other:?}"),
+        }
+    }
+
+    /// A scene breaking rules of two groups reports the one checked first, in the order the
+    /// checks have always run (the groups' steps interleave in `validate`).
+    #[test]
+    fn the_first_broken_rule_is_reported_across_groups() {
+        let sphere = r#"initial={"sphere":{"centre":[0,0,0],"radius":-1}}"#;
+        for (overrides, field) in [
+            (["h_over_dx=3", "t_end=0"], "h_over_dx"),
+            (["t_end=0", "geometry.radius=-1"], "t_end"),
+            (["eos.c=-1", "fluid.rho0=0"], "fluid.rho0"),
+            (["eos.c=-1", "u_ref=-1"], "u_ref"),
+            (["u_ref=1", "stability.max_density_error=0"], "eos.c"),
+            (["output.times.0=2", "time_step.cfl=2"], "time_step.cfl"),
+            (
+                ["fill.full_fraction=2", "output.times.0=2"],
+                "output.times.0",
+            ),
+            (["density_diffusion=2", "until=filled"], "until"),
+            ([sphere, "xsph=2"], "xsph"),
+        ] {
+            assert_eq!(first_error(&overrides), field, "{overrides:?}");
+        }
+    }
 }

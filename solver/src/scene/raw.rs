@@ -1,11 +1,17 @@
 //! The scene file as written: a serde mirror of the JSON that refuses unknown fields.
 //!
-//! Nothing here is checked beyond types; [`super::validate`] turns a [`RawScene`] into a
-//! [`super::Scene`] that cannot be invalid.
+//! Nothing here is checked beyond types; each group of [`super::Scene`] is validated from
+//! these by its own conversion (`geometry.rs`, `material.rs`, `process.rs`, `method.rs`,
+//! `time.rs`, `output.rs`). The enums that need no check convert here (`From`) into the run-time
+//! types, which live with the code that uses them. The mirrors that replaced a run-time type
+//! keep its name in serde's messages (`expecting`: "expected struct InitialVelocity").
 
 // The fields mirror the JSON one to one; docs/scene.md documents each of them (units, defaults).
 #![allow(missing_docs)]
 
+use super::{BoundaryOutput, Field, InitialFill, InitialVelocity, Until};
+use crate::passes::boundary::NoSlip;
+use crate::passes::momentum::{PressureForm, ViscousForm};
 use serde::Deserialize;
 
 /// Top level of a scene file.
@@ -37,10 +43,10 @@ pub struct RawScene {
     #[serde(default)]
     pub output: RawOutput,
     pub inflow: Option<RawInflow>,
-    pub initial: Option<InitialFill>,
-    pub initial_velocity: Option<InitialVelocity>,
+    pub initial: Option<RawInitialFill>,
+    pub initial_velocity: Option<RawInitialVelocity>,
     #[serde(default)]
-    pub until: Until,
+    pub until: RawUntil,
     #[serde(default)]
     pub fill: RawFill,
     #[serde(default)]
@@ -113,33 +119,33 @@ pub struct RawInflow {
 /// What the cavity holds at t = 0: nothing, all of it, or the cavity nodes inside a shape
 /// (m): a drop, a water column.
 #[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
-pub enum InitialFill {
+#[serde(
+    expecting = "enum InitialFill",
+    rename_all = "snake_case",
+    deny_unknown_fields
+)]
+pub enum RawInitialFill {
     Empty,
     Full,
     Sphere { centre: [f64; 3], radius: f64 },
     Box { min: [f64; 3], max: [f64; 3] },
 }
 
-impl InitialFill {
-    /// Whether a cavity node at `p` starts as fluid.
-    pub fn holds(&self, p: [f64; 3]) -> bool {
-        match self {
-            InitialFill::Empty => false,
-            InitialFill::Full => true,
-            InitialFill::Sphere { centre, radius } => {
-                (0..3).map(|a| (p[a] - centre[a]).powi(2)).sum::<f64>() <= radius * radius
-            }
-            InitialFill::Box { min, max } => (0..3).all(|a| p[a] >= min[a] && p[a] <= max[a]),
+impl From<RawInitialFill> for InitialFill {
+    fn from(raw: RawInitialFill) -> Self {
+        match raw {
+            RawInitialFill::Empty => InitialFill::Empty,
+            RawInitialFill::Full => InitialFill::Full,
+            RawInitialFill::Sphere { centre, radius } => InitialFill::Sphere { centre, radius },
+            RawInitialFill::Box { min, max } => InitialFill::Box { min, max },
         }
     }
 }
 
-/// Initial velocity `value + gradient (x - about)`, m/s: uniform (a falling drop) or linear
-/// (the stretching sphere of the tensile-instability test).
-#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Default)]
-#[serde(deny_unknown_fields)]
-pub struct InitialVelocity {
+/// Initial velocity `value + gradient (x - about)`, m/s.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(expecting = "struct InitialVelocity", deny_unknown_fields)]
+pub struct RawInitialVelocity {
     #[serde(default)]
     pub value: [f64; 3],
     /// Row i is d v_i / d x, 1/s.
@@ -149,27 +155,32 @@ pub struct InitialVelocity {
     pub about: [f64; 3],
 }
 
-impl InitialVelocity {
-    /// The velocity at `p`.
-    pub fn at(&self, p: [f64; 3]) -> [f64; 3] {
-        std::array::from_fn(|i| {
-            self.value[i]
-                + (0..3)
-                    .map(|j| self.gradient[i][j] * (p[j] - self.about[j]))
-                    .sum::<f64>()
-        })
+impl From<RawInitialVelocity> for InitialVelocity {
+    fn from(raw: RawInitialVelocity) -> Self {
+        InitialVelocity {
+            value: raw.value,
+            gradient: raw.gradient,
+            about: raw.about,
+        }
     }
 }
 
 /// When the run ends.
 #[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Until {
-    /// At `t_end`.
+#[serde(expecting = "enum Until", rename_all = "snake_case")]
+pub enum RawUntil {
     #[default]
     TEnd,
-    /// When the cavity is full (or a short shot is detected), or at `t_end`.
     Filled,
+}
+
+impl From<RawUntil> for Until {
+    fn from(raw: RawUntil) -> Self {
+        match raw {
+            RawUntil::TEnd => Until::TEnd,
+            RawUntil::Filled => Until::Filled,
+        }
+    }
 }
 
 /// Fill-time map and fill detection.
@@ -276,38 +287,37 @@ pub enum RawEos {
 }
 
 #[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum PressureForm {
-    /// `-sum m_b (p_a/rho_a^2 + p_b/rho_b^2) grad W`: conserves momentum (the paper's).
+#[serde(expecting = "enum PressureForm", rename_all = "snake_case")]
+pub enum RawPressureForm {
     #[default]
     Symmetric,
-    /// `-sum m_b (p_b - p_a)/(rho_a rho_b) grad W`: blind to a uniform pressure.
     Consistent,
 }
 
+impl From<RawPressureForm> for PressureForm {
+    fn from(raw: RawPressureForm) -> Self {
+        match raw {
+            RawPressureForm::Symmetric => PressureForm::Symmetric,
+            RawPressureForm::Consistent => PressureForm::Consistent,
+        }
+    }
+}
+
 #[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum ViscousForm {
-    /// Morris et al. (1997) Laplacian form.
+#[serde(expecting = "enum ViscousForm", rename_all = "snake_case")]
+pub enum RawViscousForm {
     #[default]
     Morris,
-    /// Monaghan-Cleary-Gingold central pair force: conserves angular momentum, so a free
-    /// surface in rigid rotation (a bending jet) feels no viscous drag.
     Central,
-    /// Divergence of the extra stress `tau = 2 mu d` (the paper's).
     Stress,
 }
 
-impl ViscousForm {
-    /// How much faster than `nu k^2` the form damps its fastest mode, for the viscous time step.
-    /// The central form tends to `nu (lap v + 2 grad div v)`: a longitudinal wave decays at
-    /// `3 nu k^2`, so its stable step is a third of the Morris form's (measured: the Re = 0.25
-    /// jet at the Morris form's viscous step grew a lateral wobble at its falling tip, 0.65 D at
-    /// 0.075 s, and blew up at 0.107 s; with a third of the step it stays straight).
-    pub fn fastest_decay(self) -> crate::math::Real {
-        match self {
-            ViscousForm::Central => 3.0,
-            ViscousForm::Morris | ViscousForm::Stress => 1.0,
+impl From<RawViscousForm> for ViscousForm {
+    fn from(raw: RawViscousForm) -> Self {
+        match raw {
+            RawViscousForm::Morris => ViscousForm::Morris,
+            RawViscousForm::Central => ViscousForm::Central,
+            RawViscousForm::Stress => ViscousForm::Stress,
         }
     }
 }
@@ -316,9 +326,9 @@ impl ViscousForm {
 #[serde(deny_unknown_fields)]
 pub struct RawMomentum {
     #[serde(default)]
-    pub pressure: PressureForm,
+    pub pressure: RawPressureForm,
     #[serde(default)]
-    pub viscosity: ViscousForm,
+    pub viscosity: RawViscousForm,
 }
 
 #[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
@@ -327,6 +337,15 @@ pub enum NoSlipRaw {
     #[default]
     Ghost,
     Zero,
+}
+
+impl From<NoSlipRaw> for NoSlip {
+    fn from(raw: NoSlipRaw) -> Self {
+        match raw {
+            NoSlipRaw::Ghost => NoSlip::Ghost,
+            NoSlipRaw::Zero => NoSlip::Zero,
+        }
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -409,9 +428,9 @@ impl Default for RawStability {
 }
 
 /// A per-particle output array.
-#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Hash)]
-#[serde(rename_all = "snake_case")]
-pub enum Field {
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(expecting = "enum Field", rename_all = "snake_case")]
+pub enum RawField {
     Velocity,
     Pressure,
     Density,
@@ -422,30 +441,38 @@ pub enum Field {
     FreeSurface,
 }
 
-impl Field {
-    /// Every field, in output order.
-    pub const ALL: [Field; 8] = [
-        Field::Velocity,
-        Field::Pressure,
-        Field::Density,
-        Field::Viscosity,
-        Field::ShearRate,
-        Field::Kind,
-        Field::Id,
-        Field::FreeSurface,
-    ];
+impl From<RawField> for Field {
+    fn from(raw: RawField) -> Self {
+        match raw {
+            RawField::Velocity => Field::Velocity,
+            RawField::Pressure => Field::Pressure,
+            RawField::Density => Field::Density,
+            RawField::Viscosity => Field::Viscosity,
+            RawField::ShearRate => Field::ShearRate,
+            RawField::Kind => Field::Kind,
+            RawField::Id => Field::Id,
+            RawField::FreeSurface => Field::FreeSurface,
+        }
+    }
 }
 
 #[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum BoundaryOutput {
-    /// `boundary.vtu` once, at the start.
+#[serde(expecting = "enum BoundaryOutput", rename_all = "snake_case")]
+pub enum RawBoundaryOutput {
     #[default]
     Once,
-    /// Boundary particles in every frame, with their extrapolated pressure.
     EveryFrame,
-    /// Not written.
     None,
+}
+
+impl From<RawBoundaryOutput> for BoundaryOutput {
+    fn from(raw: RawBoundaryOutput) -> Self {
+        match raw {
+            RawBoundaryOutput::Once => BoundaryOutput::Once,
+            RawBoundaryOutput::EveryFrame => BoundaryOutput::EveryFrame,
+            RawBoundaryOutput::None => BoundaryOutput::None,
+        }
+    }
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -453,7 +480,21 @@ pub enum BoundaryOutput {
 pub struct RawOutput {
     pub interval: Option<f64>,
     pub times: Option<Vec<f64>>,
-    pub fields: Option<Vec<Field>>,
+    pub fields: Option<Vec<RawField>>,
     #[serde(default)]
-    pub boundary: BoundaryOutput,
+    pub boundary: RawBoundaryOutput,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// serde names a struct in its messages: the mirror says what the run-time type said.
+    #[test]
+    fn mirrors_keep_the_run_time_names_in_messages() {
+        let msg = serde_json::from_str::<RawInitialVelocity>("1")
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("expected struct InitialVelocity"), "{msg}");
+    }
 }

@@ -181,7 +181,7 @@ pub(super) fn validate(raw: Option<&RawSolver>, file: &str) -> Result<Solver, Sc
 /// flow (walls and periodic axes, the cavity full from the start), Newtonian, with the Morris
 /// viscous form and the consistent pressure gradient.
 pub(super) fn check_supported(scene: &Scene) -> Result<(), SceneError> {
-    if scene.solver.implicit().is_none() {
+    if scene.method.solver.implicit().is_none() {
         return Ok(());
     }
     let file = scene.source.as_str();
@@ -193,7 +193,7 @@ pub(super) fn check_supported(scene: &Scene) -> Result<(), SceneError> {
             &format!("solver = implicit does not yet support {what}"),
         ))
     };
-    if scene.inflow.is_some() {
+    if scene.process.inflow.is_some() {
         return no(
             "inflow",
             "given",
@@ -201,30 +201,30 @@ pub(super) fn check_supported(scene: &Scene) -> Result<(), SceneError> {
              solver = explicit",
         );
     }
-    if scene.initial != super::InitialFill::Full {
+    if scene.process.initial != super::InitialFill::Full {
         return no(
             "initial",
-            &format!("{:?}", scene.initial),
+            &format!("{:?}", scene.process.initial),
             "a free surface (initial not full): it is for confined flow; set \"initial\": \"full\" \
              or use solver = explicit",
         );
     }
-    if scene.viscosity.is_shear_dependent() {
+    if scene.material.viscosity.is_shear_dependent() {
         return no(
             "fluid.viscosity.model",
             "cross",
             "a shear-dependent viscosity yet: use a newtonian fluid or solver = explicit",
         );
     }
-    if scene.viscous_form != ViscousForm::Morris {
+    if scene.method.viscous_form != ViscousForm::Morris {
         return no(
             "momentum.viscosity",
-            &format!("{:?}", scene.viscous_form).to_lowercase(),
+            &format!("{:?}", scene.method.viscous_form).to_lowercase(),
             "this viscous form: its viscous operator is the Morris form; set \
              momentum.viscosity = \"morris\"",
         );
     }
-    if scene.pressure_form != PressureForm::Consistent {
+    if scene.method.pressure_form != PressureForm::Consistent {
         return no(
             "momentum.pressure",
             "symmetric",
@@ -232,12 +232,16 @@ pub(super) fn check_supported(scene: &Scene) -> Result<(), SceneError> {
              momentum.pressure = \"consistent\"",
         );
     }
-    let explicit_only: [(&str, bool); 5] = [
-        ("density_diffusion", scene.density_diffusion > 0.0),
-        ("xsph", scene.xsph > 0.0),
-        ("shifting", scene.shifting > 0.0),
-        ("density_reinit", scene.density_reinit > 0),
-        ("walls.repulsion", scene.wall_repulsion),
+    // Free-surface and stabilisation terms of the explicit step; `walls.tension = false`
+    // clamps the wall pressure at zero, which the implicit step's zero-mean pressure is not.
+    let m = &scene.method;
+    let explicit_only: [(&str, bool); 6] = [
+        ("density_diffusion", m.density_diffusion > 0.0),
+        ("xsph", m.xsph > 0.0),
+        ("shifting", m.shifting > 0.0),
+        ("density_reinit", m.density_reinit > 0),
+        ("walls.repulsion", m.wall_repulsion),
+        ("walls.tension", !m.wall_tension),
     ];
     for (field, on) in explicit_only {
         if on {

@@ -104,7 +104,7 @@ impl Simulation {
             let a = inf.normal * inf.accel(&seed, self.time);
             f.pos.push(seed);
             f.vel.push(inf.normal * inf.speed(&seed, self.time));
-            f.rho.push(self.scene.rho0);
+            f.rho.push(self.scene.material.rho0);
             f.mass.push(f.mass[i]);
             f.id.push(self.next_id);
             f.kind.push(kind::INFLOW);

@@ -144,7 +144,7 @@ impl Simulation {
     fn refresh_shear_rate<W: crate::neighbors::Wrap>(&mut self, wrap: W) {
         let ws = &mut self.ws;
         let ctx = StepContext {
-            body_force: self.scene.body_force,
+            body_force: self.scene.process.body_force,
             ..StepContext::neighbours_only(
                 self.kernel,
                 &self.grid,
@@ -177,7 +177,7 @@ impl Simulation {
             mu: &mut ws.mu,
             tau: &mut [],
         };
-        velocity_gradient::compute(&ctx, &fluid, &wall, &self.scene.viscosity, out);
+        velocity_gradient::compute(&ctx, &fluid, &wall, &self.scene.material.viscosity, out);
     }
 
     /// The committed state with its neighbour lists, for the diagnostics.
@@ -190,7 +190,7 @@ impl Simulation {
             fluid_start: &self.fluid_cells.start,
             boundary_start: &self.boundary_cells.start,
             wrap,
-            rho0: self.scene.rho0,
+            rho0: self.scene.material.rho0,
         }
     }
 
@@ -223,7 +223,7 @@ impl Simulation {
     /// origin) of the melt (fluid particles, not an inflow buffer): the conserved quantities
     /// whose drift a long run measures.
     pub fn totals(&self) -> Totals {
-        diagnostics::totals(&self.fluid, self.scene.body_force)
+        diagnostics::totals(&self.fluid, self.scene.process.body_force)
     }
 
     /// Mass of the melt in the cavity (fluid particles, without the inflow buffer), kg.
@@ -357,10 +357,10 @@ impl Simulation {
     }
     /// The equation of state.
     pub fn eos(&self) -> EquationOfState {
-        self.scene.eos
+        self.scene.material.eos
     }
     /// The viscosity law.
     pub fn viscosity(&self) -> ViscosityModel {
-        self.scene.viscosity
+        self.scene.material.viscosity
     }
 }

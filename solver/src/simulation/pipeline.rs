@@ -10,8 +10,9 @@ use crate::kernel::QuinticSpline;
 use crate::math::{Real, Vec3};
 use crate::neighbors::{CellGrid, Wrap};
 use crate::passes::artificial_stress::ArtificialStress;
+use crate::passes::momentum::{PressureForm, ViscousForm};
 use crate::passes::StepContext;
-use crate::scene::{PressureForm, Scene, ViscousForm};
+use crate::scene::Scene;
 
 /// One pass of the step. The arrays named are the simulation's: the fluid's `pos`, `vel`,
 /// `rho` (the committed state), the workspace's `pos_new`, `vel_pred`, `rho_pred` (the state the
@@ -177,20 +178,21 @@ pub struct Features {
 impl Features {
     /// What a scene needs, with or without boundary particles and an inflow.
     pub fn of(scene: &Scene, walls: bool, inflow: bool) -> Self {
-        let stress = scene.viscous_form == ViscousForm::Stress;
+        let method = &scene.method;
+        let stress = method.viscous_form == ViscousForm::Stress;
         // The full-stress artificial stress needs the extra stress every step.
-        let art_tau = scene.artificial_stress.is_some_and(|a| !a.from_pressure);
+        let art_tau = method.artificial_stress.is_some_and(|a| !a.from_pressure);
         Self {
-            shear_in_step: stress || art_tau || scene.viscosity.is_shear_dependent(),
+            shear_in_step: stress || art_tau || scene.material.viscosity.is_shear_dependent(),
             stress,
-            artificial_stress: scene.artificial_stress.is_some(),
+            artificial_stress: method.artificial_stress.is_some(),
             extra_stress: stress || art_tau,
             walls,
-            xsph: scene.xsph > 0.0,
-            shifting: scene.shifting > 0.0,
+            xsph: method.xsph > 0.0,
+            shifting: method.shifting > 0.0,
             skip_far_boundary: true,
             inflow,
-            implicit: scene.solver.implicit().is_some(),
+            implicit: scene.method.solver.implicit().is_some(),
         }
     }
 }
@@ -213,20 +215,23 @@ pub struct PairParams {
 impl PairParams {
     /// The parameters of `scene` with its kernel.
     pub fn of(scene: &Scene, kernel: &QuinticSpline) -> Self {
+        let method = &scene.method;
+        let c = scene.material.eos.sound_speed();
+        let (dx, u_ref) = (scene.geometry.dx, scene.process.u_ref);
         Self {
-            body_force: scene.body_force,
-            density_diffusion: scene.density_diffusion * kernel.h() * scene.eos.sound_speed(),
-            repulsion: if scene.wall_repulsion {
-                (4.0 * scene.u_ref * scene.u_ref, scene.dx)
+            body_force: scene.process.body_force,
+            density_diffusion: method.density_diffusion * kernel.h() * c,
+            repulsion: if method.wall_repulsion {
+                (4.0 * u_ref * u_ref, dx)
             } else {
                 (0.0, 0.0)
             },
-            artificial_stress: match scene.artificial_stress {
-                Some(a) => (1.0 / kernel.w(scene.dx), a.n),
+            artificial_stress: match method.artificial_stress {
+                Some(a) => (1.0 / kernel.w(dx), a.n),
                 None => (0.0, 0),
             },
-            artificial_viscosity: match scene.artificial_viscosity {
-                Some((alpha, beta)) => (alpha * scene.eos.sound_speed(), beta),
+            artificial_viscosity: match method.artificial_viscosity {
+                Some((alpha, beta)) => (alpha * c, beta),
                 None => (0.0, 0.0),
             },
         }
@@ -271,13 +276,13 @@ pub struct Pipeline {
 impl Pipeline {
     /// The pipeline of `scene` with the given features.
     pub fn new(scene: &Scene, kernel: &QuinticSpline, features: Features) -> Self {
-        let f = features;
+        let (f, method) = (features, &scene.method);
         if f.implicit {
             return Self::implicit(scene, kernel, features);
         }
         let mut passes = vec![Pass::Drift, Pass::Sort, Pass::Predict];
         let start = passes.len();
-        let constant_nu = (!f.shear_in_step).then(|| scene.viscosity.nu(0.0));
+        let constant_nu = (!f.shear_in_step).then(|| scene.material.viscosity.nu(0.0));
         passes.push(Pass::Eos { constant_nu });
         let mut push = |on: bool, pass: Pass| {
             if on {
@@ -287,31 +292,31 @@ impl Pipeline {
         push(f.inflow, Pass::InflowPressure);
         push(f.walls, Pass::WallPressure);
         push(f.shear_in_step, Pass::VelocityGradient);
-        if let Some(a) = scene.artificial_stress {
+        if let Some(a) = method.artificial_stress {
             push(true, Pass::ArtificialStress(a));
         }
         push(f.stress && f.walls, Pass::WallStress);
         push(
             true,
             Pass::Momentum(MomentumVariant {
-                consistent: scene.pressure_form == PressureForm::Consistent,
-                viscous: scene.viscous_form,
-                diffusion: scene.density_diffusion > 0.0,
+                consistent: method.pressure_form == PressureForm::Consistent,
+                viscous: method.viscous_form,
+                diffusion: method.density_diffusion > 0.0,
                 artificial_stress: f.artificial_stress,
-                artificial_viscosity: scene.artificial_viscosity.is_some(),
+                artificial_viscosity: method.artificial_viscosity.is_some(),
             }),
         );
-        push(f.xsph, Pass::Xsph(scene.xsph));
+        push(f.xsph, Pass::Xsph(method.xsph));
         push(f.inflow, Pass::InflowMotion);
         let end = passes.len();
         passes.push(Pass::Kick);
-        if scene.density_reinit > 0 {
+        if method.density_reinit > 0 {
             passes.push(Pass::DensityReinit {
-                every: scene.density_reinit as u64,
+                every: method.density_reinit as u64,
             });
         }
         if f.shifting {
-            passes.push(Pass::Shifting(scene.shifting));
+            passes.push(Pass::Shifting(method.shifting));
         }
         if f.inflow {
             passes.push(Pass::InflowRelease);
@@ -329,7 +334,7 @@ impl Pipeline {
     /// committed state to the next one.
     fn implicit(scene: &Scene, kernel: &QuinticSpline, features: Features) -> Self {
         let mut passes = vec![Pass::ImplicitState {
-            nu: scene.viscosity.nu(0.0),
+            nu: scene.material.viscosity.nu(0.0),
         }];
         if features.walls {
             passes.push(Pass::WallPressure);

@@ -11,20 +11,18 @@ use crate::kernel::QuinticSpline;
 use crate::math::{vec3, Real, Vec3};
 use crate::neighbors::{CellGrid, CellList, MinImage};
 use crate::particles::{kind, BoundarySet, FluidSet};
-use crate::scene::{Geometry, InitialFill, Scene};
+use crate::scene::{InitialFill, Scene, Shape};
 use crate::timestep::Limit;
 use sprue_mesher::{mesh_mold, place_inflow_buffer, BoxCavity, Cavity, MeshCavity, NodeKind, Pipe};
 
 impl Simulation {
     /// Builds the particles of a scene (through the mesher) and evaluates the initial rates.
     pub fn new(scene: Scene) -> Result<Self, SolverError> {
-        let dx = scene.dx as f64;
-        let cavity: Box<dyn Cavity> = match &scene.geometry {
-            Geometry::Pipe { radius, length } => {
-                Box::new(Pipe::new(*radius as f64, *length as f64))
-            }
-            Geometry::Box { min, max, .. } => Box::new(BoxCavity::new(*min, *max)),
-            Geometry::Mesh { file, surface, .. } => {
+        let dx = scene.geometry.dx as f64;
+        let cavity: Box<dyn Cavity> = match &scene.geometry.shape {
+            Shape::Pipe { radius, length } => Box::new(Pipe::new(*radius as f64, *length as f64)),
+            Shape::Box { min, max, .. } => Box::new(BoxCavity::new(*min, *max)),
+            Shape::Mesh { file, surface, .. } => {
                 Box::new(MeshCavity::new(&file.display().to_string(), surface)?)
             }
         };
@@ -32,14 +30,14 @@ impl Simulation {
         let mut mold = mesh_mold(
             cavity.as_ref(),
             dx,
-            scene.h_over_dx as f64,
-            scene.periodic,
+            scene.geometry.h_over_dx as f64,
+            scene.geometry.periodic,
             gate,
         )?;
         let (lattice, layers) = (&mold.lattice, mold.layers);
         let mut buffer = Vec::new();
         let mut inflow = None;
-        if let (Some(gate), Some(report), Some(spec)) = (gate, &mold.gate, scene.inflow) {
+        if let (Some(gate), Some(report), Some(spec)) = (gate, &mold.gate, scene.process.inflow) {
             buffer = place_inflow_buffer(lattice, &mut mold.nodes, gate, report, layers).nodes;
             // Normalise the developed profile over the buffer's columns (one layer of them) so
             // that the discrete flow rate is exactly U A.
@@ -57,20 +55,20 @@ impl Simulation {
         }
         let nodes = &mold.nodes;
 
-        let rho0 = scene.rho0;
+        let rho0 = scene.material.rho0;
         let volume = (dx * dx * dx) as Real;
         let cavity_nodes: Vec<Vec3> = nodes.cavity.iter().map(|&p| vec3(p)).collect();
         let mut pos: Vec<Vec3> = nodes
             .cavity
             .iter()
-            .filter(|&&p| scene.initial.holds(p))
+            .filter(|&&p| scene.process.initial.holds(p))
             .map(|&p| vec3(p))
             .collect();
         let n_fluid = pos.len();
-        if n_fluid == 0 && !matches!(scene.initial, InitialFill::Empty) {
+        if n_fluid == 0 && !matches!(scene.process.initial, InitialFill::Empty) {
             return Err(SolverError::EmptyInitialFill(format!(
                 "{:?}",
-                scene.initial
+                scene.process.initial
             )));
         }
         pos.extend(buffer.iter().map(|&p| vec3(p)));
@@ -81,6 +79,7 @@ impl Simulation {
                 _ => {
                     let p = &pos[i];
                     let v = scene
+                        .process
                         .initial_velocity
                         .at([p.x as f64, p.y as f64, p.z as f64]);
                     Vec3::new(v[0] as Real, v[1] as Real, v[2] as Real)
@@ -126,18 +125,18 @@ impl Simulation {
         let period = vec3(lattice.period());
         let grid_lo = vec3(lattice.origin);
         let grid_hi = grid_lo + vec3(lattice.dims.map(|d| d as f64 * dx));
-        let grid = CellGrid::new(grid_lo, grid_hi, kernel.support(), scene.periodic);
+        let grid = CellGrid::new(grid_lo, grid_hi, kernel.support(), scene.geometry.periodic);
         let domain = integrate::Domain {
             lo: grid_lo,
             hi: grid_hi,
-            periodic: scene.periodic,
+            periodic: scene.geometry.periodic,
         };
         let mut boundary_cells = CellList::default();
         if let Some(perm) = boundary_cells.sort(&grid, &boundary.pos) {
             let perm = perm.to_vec();
             boundary.permute(&perm);
         }
-        let wrap = if scene.periodic.iter().any(|&p| p) {
+        let wrap = if scene.geometry.periodic.iter().any(|&p| p) {
             WrapKind::Periodic(MinImage::new(period))
         } else {
             WrapKind::None
@@ -150,8 +149,8 @@ impl Simulation {
             rho0,
             features,
         );
-        let implicit = scene.solver.implicit().map(|settings| {
-            let ghost = scene.no_slip == crate::passes::boundary::NoSlip::Ghost;
+        let implicit = scene.method.solver.implicit().map(|settings| {
+            let ghost = scene.method.no_slip == crate::passes::boundary::NoSlip::Ghost;
             Box::new(super::implicit::Implicit::new(
                 *settings,
                 ghost,
@@ -191,7 +190,7 @@ impl Simulation {
         std::mem::swap(&mut sim.ws.drho, &mut sim.ws.drho_new);
         // The initial state's figures: the first time step sees the initial speeds, and the
         // first row of series.csv the initial kinetic energy.
-        let (f, rho0) = (&sim.fluid, sim.scene.rho0);
+        let (f, rho0) = (&sim.fluid, sim.scene.material.rho0);
         sim.stats = StepStats {
             v_max: f.vel.iter().map(|v| v.norm()).fold(0.0, Real::max),
             a_max: sim.ws.acc.iter().map(|a| a.norm()).fold(0.0, Real::max),

@@ -9,9 +9,9 @@ use crate::integrate;
 use crate::math::Real;
 use crate::neighbors::Wrap;
 use crate::passes::boundary::{self, FluidNear, WallState};
+use crate::passes::momentum::{self, ViscousForm};
 use crate::passes::velocity_gradient::{self, ShearState};
-use crate::passes::{self, momentum, FluidView, StepContext, WallView};
-use crate::scene::ViscousForm;
+use crate::passes::{self, FluidView, StepContext, WallView};
 use crate::timestep::{implicit_dt, stable_dt};
 use rayon::prelude::*;
 
@@ -155,7 +155,7 @@ impl Simulation {
     }
 
     fn equation_of_state(&mut self, constant_nu: Option<Real>) {
-        let (eos, ws) = (self.scene.eos, &mut self.ws);
+        let (eos, ws) = (self.scene.material.eos, &mut self.ws);
         ws.p.par_iter_mut()
             .zip(ws.mu.par_iter_mut())
             .zip(ws.rho_pred.par_iter())
@@ -177,7 +177,7 @@ impl Simulation {
             &ws.pos_new,
             &self.fluid.kind,
             &ws.p,
-            &self.scene.eos,
+            &self.scene.material.eos,
             &mut ws.tmp_r,
             &mut ws.rho_pred,
         );
@@ -200,20 +200,24 @@ impl Simulation {
             wsum: &mut ws.wall_wsum,
         };
         let scene = &self.scene;
-        let p_min = if scene.wall_tension { Real::MIN } else { 0.0 };
+        let p_min = if scene.method.wall_tension {
+            Real::MIN
+        } else {
+            0.0
+        };
         boundary::extrapolate(
             &ctx,
             &near,
             &ws.fluid_near,
             &self.boundary.pos,
-            &scene.eos,
-            scene.no_slip,
+            &scene.material.eos,
+            scene.method.no_slip,
             p_min,
             out,
         );
         if self.pipeline.features.implicit {
             // Incompressible: the walls keep the reference density whatever their pressure.
-            self.ws.wall_rho.fill(scene.rho0);
+            self.ws.wall_rho.fill(scene.material.rho0);
         }
     }
 
@@ -244,7 +248,7 @@ impl Simulation {
             mu: &mut ws.mu,
             tau: &mut ws.tau,
         };
-        velocity_gradient::compute(&ctx, &fluid, &wall, &self.scene.viscosity, out);
+        velocity_gradient::compute(&ctx, &fluid, &wall, &self.scene.material.viscosity, out);
     }
 
     fn wall_stress<W: Wrap>(&mut self, wrap: W) {
@@ -347,8 +351,8 @@ impl Simulation {
             (&f.vel, &ws.acc, &ws.acc_new),
             (&f.rho, &ws.drho, &ws.drho_new),
             &f.mass,
-            self.scene.rho0,
-            self.scene.max_density_error,
+            self.scene.material.rho0,
+            self.scene.method.max_density_error,
             &self.domain,
             &mut ws.vel_pred,
             &mut ws.rho_pred,
@@ -398,7 +402,7 @@ impl Simulation {
             &f.kind,
             wall,
             a,
-            self.scene.dx,
+            self.scene.geometry.dx,
             dt,
             &mut ws.shift,
         );
@@ -407,21 +411,22 @@ impl Simulation {
     pub(super) fn update_dt(&mut self) {
         if self.pipeline.features.implicit {
             (self.dt, self.limit) = implicit_dt(
-                &self.scene.time_step,
-                self.scene.dx,
+                &self.scene.method.time_step,
+                self.scene.geometry.dx,
                 self.kernel.h(),
                 self.stats.v_max,
                 self.pipeline.params.body_force.norm(),
-                self.scene.t_end,
+                self.scene.time.t_end,
             );
             return;
         }
+        let (method, material) = (&self.scene.method, &self.scene.material);
         let (dt, limit) = stable_dt(
-            &self.scene.time_step,
+            &method.time_step,
             self.kernel.h(),
-            self.scene.eos.sound_speed(),
+            material.eos.sound_speed(),
             self.stats.v_max,
-            self.scene.viscosity.nu_max() * self.scene.viscous_form.fastest_decay(),
+            material.viscosity.nu_max() * method.viscous_form.fastest_decay(),
             self.stats.a_max,
         );
         self.dt = dt;
@@ -438,7 +443,7 @@ impl Simulation {
         let rule = match quantity {
             crate::error::Quantity::Density => format!(
                 "|rho/rho0 - 1| must stay below stability.max_density_error = {}",
-                self.scene.max_density_error
+                self.scene.method.max_density_error
             ),
             crate::error::Quantity::Escaped => format!(
                 "fluid must stay within the domain {:?} .. {:?} m, the geometry's bounding box \

@@ -107,8 +107,8 @@ fn measure(case: &str, res: u32, overrides: &[&str]) -> anyhow::Result<Point> {
         out_dir: None,
         progress: Progress::Quiet,
     };
-    let length = match scene.geometry {
-        sprue::scene::Geometry::Pipe { length, .. } => length as f64,
+    let length = match scene.geometry.shape {
+        sprue::scene::Shape::Pipe { length, .. } => length as f64,
         _ => 1e-3,
     };
     let mut worst: f64 = 0.0;

@@ -122,9 +122,10 @@ pub fn run_suite(full: bool) -> anyhow::Result<Outcome> {
                 (dx * 1e6) as u32
             ));
             let scene = Scene::load(Path::new(case.scene), &[format!("dx={dx:e}")])?;
-            let c = scene.eos.sound_speed();
-            let (rho0, m) = (scene.rho0 as f64, scene.rho0 as f64 * dx.powi(3));
-            let inflow = scene.inflow.expect("filling scenes have an inflow");
+            let c = scene.material.eos.sound_speed();
+            let rho0 = scene.material.rho0 as f64;
+            let m = rho0 * dx.powi(3);
+            let inflow = scene.process.inflow.expect("filling scenes have an inflow");
             let layer = inflow.area as f64 / (dx * dx) * m;
             let (mut worst_mass, mut worst_release, mut leaked, mut asym) =
                 (0.0f64, 0.0f64, 0usize, 0.0f64);

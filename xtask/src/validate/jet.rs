@@ -87,13 +87,13 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
     let mut results = Vec::new();
     for (i, (label, file)) in cases.iter().enumerate() {
         let scene = Scene::load(Path::new(file), &[])?;
-        let nu0 = scene.viscosity.nu_max() as f64;
+        let nu0 = scene.material.viscosity.nu_max() as f64;
         let out = PathBuf::from(OUT).join(Path::new(file).file_stem().unwrap());
         let mut samples: Vec<(f64, f64)> = Vec::new();
         // (time, lowest melt height, mid-height nu, mid-height downward speed) per frame.
         let mut column: Vec<(f64, f64, f64, f64)> = Vec::new();
-        let t_end = scene.t_end as f64;
-        let dx = scene.dx as f64;
+        let t_end = scene.time.t_end as f64;
+        let dx = scene.geometry.dx as f64;
         let mut views = SideViews::at(&[0.2, 0.4, 0.6, 0.8, 1.0].map(|f| f * t_end));
         let opts = RunOptions {
             out_dir: Some(out),
