@@ -222,7 +222,7 @@ fn free_surface_terms_are_checked_and_refused_with_the_consistent_form() {
 }
 
 #[test]
-fn the_implicit_step_refuses_what_it_does_not_yet_do() {
+fn the_implicit_step_takes_what_it_does_and_refuses_the_rest() {
     // The very viscous pipe loads, with or without the object form.
     let ok = |overrides: &[&str]| {
         let ov: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
@@ -241,28 +241,14 @@ fn the_implicit_step_refuses_what_it_does_not_yet_do() {
         s.method.solver.implicit().map(|i| i.max_iterations),
         Some(50)
     );
-    // A free surface and an inflow are refused, naming the field.
-    let msg = error_with(&[
+    // A free surface and an inflow are taken: the film-gated strip, and a partial fill.
+    let strip = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../molds/strip.json");
+    let s = Scene::load(&strip, &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.method.solver.implicit().is_some() && s.process.inflow.is_some());
+    ok(&[
         "solver=implicit",
         r#"initial={"sphere":{"centre":[0,0,0],"radius":5e-4}}"#,
     ]);
-    assert_mentions(
-        &msg,
-        &[
-            "initial",
-            "solver = implicit does not yet support",
-            "free surface",
-        ],
-    );
-    let jet = include_str!("../molds/jet_buckling.json");
-    let msg = match Scene::from_json(jet, "jet_buckling.json", &["solver=implicit".into()]) {
-        Ok(_) => panic!("an implicit jet was accepted"),
-        Err(e) => e.to_string(),
-    };
-    assert_mentions(
-        &msg,
-        &["`inflow`", "solver = implicit does not yet support inflow"],
-    );
     // The operators it has: Newtonian, Morris, consistent gradient.
     let msg = error_with(&["solver=implicit", "momentum.pressure=symmetric"]);
     assert_mentions(&msg, &["momentum.pressure", "consistent"]);

@@ -203,11 +203,13 @@ fn pressures(sim: &Simulation) -> (Real, Real) {
     let (mut sum, mut n) = (0.0, 0usize);
     let gate = sim.gate();
     let radius = sim.scene().process.inflow.map_or(0.0, |i| i.area.sqrt());
-    for ((x, &rho), &k) in f.pos.iter().zip(&f.rho).zip(&f.kind) {
+    let implicit = sim.implicit_pressure();
+    for (i, ((x, &rho), &k)) in f.pos.iter().zip(&f.rho).zip(&f.kind).enumerate() {
         if k != kind::FLUID {
             continue;
         }
-        let p = eos.pressure(rho);
+        // The implicit step carries its pressure; the explicit one's follows from the density.
+        let p = implicit.map_or_else(|| eos.pressure(rho), |p| p[i]);
         max_p = max_p.max(p);
         if let Some((c, nrm)) = gate {
             let s = (x - c).dot(&nrm);

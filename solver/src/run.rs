@@ -235,6 +235,8 @@ fn summarise(
                 pressure_iterations_max: t.pressure_max,
                 pressure_residual_max: t.pressure_residual_max,
                 neighbour_pairs: log.fluid_pairs + log.wall_pairs,
+                density_iterations_total: t.density_iterations,
+                density_fallbacks: log.density_fallbacks,
             }
         }),
     }

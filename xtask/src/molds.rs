@@ -1,7 +1,8 @@
-//! `cargo xtask molds`: writes the benchmark molds of docs/cases.md (cases 5 and 6) as STL and OBJ,
-//! and the dam-break tank with its pillar (case 7) as STL.
+//! `cargo xtask molds`: writes the benchmark molds of docs/cases.md (cases 5 and 6) and the
+//! film-gated strip of the implicit step's validation as STL and OBJ, and the dam-break tank
+//! with its pillar (case 7) as STL.
 //!
-//! Both cavities are 2D outlines (mm) extruded over z in [0, 2] mm: side walls from the outline's
+//! The cavities are 2D outlines (mm) extruded over z in [0, 2] mm: side walls from the outline's
 //! edges, top and bottom by ear clipping on the outline's own vertices, so the surface is
 //! watertight with no T-junctions. Deterministic: running it again rewrites the same bytes.
 
@@ -50,6 +51,13 @@ const MOLDS: &[Mold] = &[
             [15.0, 30.0],
         ],
         gate: "rect:-5,33,0:-5,37,2",
+    },
+    // The film-gated strip of the implicit step's validation: x [0, 60], y [-5, 5], gated over
+    // its whole x = 0 end face.
+    Mold {
+        name: "strip",
+        outline: &[[0.0, -5.0], [60.0, -5.0], [60.0, 5.0], [0.0, 5.0]],
+        gate: "rect:0,-5,0:0,5,2",
     },
 ];
 

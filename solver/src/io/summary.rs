@@ -84,6 +84,11 @@ pub struct ImplicitSummary {
     pub pressure_residual_max: f64,
     /// Fluid-fluid and fluid-wall pairs of the last step's neighbour list.
     pub neighbour_pairs: usize,
+    /// Iterations of the solves that keep the density correction out of the pressure (free
+    /// surface), over the run.
+    pub density_iterations_total: u64,
+    /// Steps whose pressure kept the density correction (that solve did not converge).
+    pub density_fallbacks: u64,
 }
 
 /// The filling part of the summary.

@@ -63,12 +63,16 @@ pub struct Operator<'a> {
     pub cw: &'a [Real],
 }
 
-/// The pair coefficients of [`Operator`] for a step of `dt`.
+/// The pair coefficients of [`Operator`] for a step of `dt`. The rows of the particles
+/// `prescribed` (an inflow buffer, whose velocity is given) are zero: their rows of `I - dt L`
+/// are the identity, so that a solve started from (and with the right-hand side of) their
+/// given velocity keeps it, and the system restricted to the other particles stays symmetric.
 pub fn coefficients(
     dt: Real,
     fluid: &Fluid<'_>,
     walls: &Walls<'_>,
     lists: (&PairList, &PairList),
+    prescribed: impl Fn(usize) -> bool + Sync,
     cf: &mut Vec<Real>,
     cw: &mut Vec<Real>,
 ) {
@@ -76,6 +80,10 @@ pub fn coefficients(
     cf.resize(fl.room(), 0.0);
     cw.resize(wl.room(), 0.0);
     for_each_row_mut(&fl.start, cf, &|a, row: &mut [Real]| {
+        if prescribed(a) {
+            row.fill(0.0);
+            return;
+        }
         let (mu_a, rho_a) = (fluid.mu[a], fluid.rho[a]);
         for (c, k) in row.iter_mut().zip(fl.row(a)) {
             let b = fl.index[k] as usize;
@@ -83,6 +91,10 @@ pub fn coefficients(
         }
     });
     for_each_row_mut(&wl.start, cw, &|a, row: &mut [Real]| {
+        if prescribed(a) {
+            row.fill(0.0);
+            return;
+        }
         let (mu_a, rho_a) = (fluid.mu[a], fluid.rho[a]);
         for (c, k) in row.iter_mut().zip(wl.row(a)) {
             let w = wl.index[k] as usize;
@@ -360,7 +372,7 @@ mod tests {
             volume: 1.0,
         };
         let (mut cf, mut cw) = (Vec::new(), Vec::new());
-        coefficients(dt, &fluid, &walls, (&fl, &wl), &mut cf, &mut cw);
+        coefficients(dt, &fluid, &walls, (&fl, &wl), |_| false, &mut cf, &mut cw);
         let eos = EquationOfState::Linear {
             rho0: 1000.0,
             c: 1.0,
@@ -511,10 +523,10 @@ mod tests {
             volume: 1.0,
         };
         let (mut cf, mut cw) = (Vec::new(), Vec::new());
-        coefficients(dt, &fluid, &walls, (&fl, &wl), &mut cf, &mut cw);
+        coefficients(dt, &fluid, &walls, (&fl, &wl), |_| false, &mut cf, &mut cw);
         let t0 = Instant::now();
         for _ in 0..reps {
-            coefficients(dt, &fluid, &walls, (&fl, &wl), &mut cf, &mut cw);
+            coefficients(dt, &fluid, &walls, (&fl, &wl), |_| false, &mut cf, &mut cw);
         }
         let coef = t0.elapsed().as_secs_f64() / reps as f64;
         let op = Operator {

@@ -15,11 +15,158 @@
 //! them drives the increment. Rows weighted by the masses, `-L` is symmetric positive
 //! semi-definite with the constants in its null space (no Dirichlet boundary in a confined
 //! flow): the source's mass-weighted mean is removed, and so is the increment's.
+//!
+//! With a free surface or an inflow, each fluid particle has a [`role`]: interior particles
+//! carry the unknowns; at a surface particle (the melt front) `p = dp = 0` (Dirichlet); an
+//! inflow buffer particle has its velocity prescribed, stays out of the Laplacian like a wall
+//! (Neumann) and takes the pressure of the melt in front by a Shepard average. Their rows of
+//! `-L` are zeroed by [`restrict`], so that a Krylov solve started from zero there never moves
+//! them, and the Dirichlet rows make `-L` definite: no mean is removed.
 
 use super::neighbour_list::{for_each_row_mut, PairList};
 use super::MIN_CHUNK;
 use crate::math::{Real, Vec3};
 use rayon::prelude::*;
+
+/// The part a fluid particle plays in the implicit step's solves.
+pub mod role {
+    /// Velocity and pressure unknown.
+    pub const INTERIOR: u8 = 0;
+    /// At the free surface: velocity unknown, `p = dp = 0`.
+    pub const SURFACE: u8 = 1;
+    /// Inflow buffer: velocity prescribed, pressure from the melt in front.
+    pub const PRESCRIBED: u8 = 2;
+}
+
+/// Below this kernel sum `sum_b V_b W_ab` (fluid, buffer and walls, the particle itself
+/// included) a particle is at the free surface: 1 in the bulk, about 0.5 on a flat surface at
+/// h = dx; the value of the output's free-surface flag.
+pub const SURFACE_SUM: Real = 0.85;
+
+/// The role of each fluid particle (`out`), from its kernel sum over the fluid and wall lists
+/// (both with `w`; the lists leave the particle itself out, whose `V_a W(0)` is `w0` times its
+/// volume), written to `sums`, and whether it is an inflow buffer particle; returns the number
+/// of surface particles.
+pub fn roles(
+    (fluid, wall): (&PairList, &PairList),
+    (mass, rho): (&[Real], &[Real]),
+    (w0, wall_volume): (Real, Real),
+    buffer: impl Fn(usize) -> bool + Sync,
+    (out, sums): (&mut Vec<u8>, &mut Vec<Real>),
+) -> usize {
+    out.resize(fluid.rows(), role::INTERIOR);
+    sums.resize(fluid.rows(), 1.0);
+    out.par_iter_mut()
+        .zip(sums.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_CHUNK)
+        .map(|(a, (r, sum_a))| {
+            if buffer(a) {
+                *r = role::PRESCRIBED;
+                *sum_a = 1.0;
+                return 0;
+            }
+            let mut sum = mass[a] / rho[a] * w0;
+            for k in fluid.row(a) {
+                let b = fluid.index[k] as usize;
+                sum += mass[b] / rho[b] * fluid.w[k];
+            }
+            for k in wall.row(a) {
+                sum += wall_volume * wall.w[k];
+            }
+            *sum_a = sum;
+            let surface = sum < SURFACE_SUM;
+            *r = if surface {
+                role::SURFACE
+            } else {
+                role::INTERIOR
+            };
+            usize::from(surface)
+        })
+        .sum()
+}
+
+/// Interior particles that no chain of interior neighbours joins to a surface particle (a
+/// few particles boxed in by the buffer and the walls) have no Dirichlet row in their part of
+/// `-L`, which is then singular: they join the surface. Does nothing without surface
+/// particles (a full cavity, whose `-L` is made regular by removing the mean). `queue` is
+/// scratch. Returns how many particles joined the surface.
+pub fn close_islands(fluid: &PairList, role: &mut [u8], queue: &mut Vec<u32>) -> usize {
+    const REACHED: u8 = 0x80;
+    queue.clear();
+    queue.extend((0..role.len() as u32).filter(|&a| role[a as usize] == role::SURFACE));
+    if queue.is_empty() {
+        return 0;
+    }
+    let mut head = 0;
+    while head < queue.len() {
+        let a = queue[head] as usize;
+        head += 1;
+        for k in fluid.row(a) {
+            let b = fluid.index[k] as usize;
+            if role[b] == role::INTERIOR {
+                role[b] |= REACHED;
+                queue.push(b as u32);
+            }
+        }
+    }
+    let mut joined = 0;
+    for r in role.iter_mut() {
+        if *r == role::INTERIOR {
+            *r = role::SURFACE;
+            joined += 1;
+        } else {
+            *r &= !REACHED;
+        }
+    }
+    joined
+}
+
+/// Zeroes the coefficients of `-L` in the rows of surface and buffer particles, and in the
+/// columns of buffer particles (out of the Laplacian, as the walls are).
+pub fn restrict(fluid: &PairList, role: &[u8], coef: &mut [Real]) {
+    for_each_row_mut(&fluid.start, coef, &|a, row: &mut [Real]| {
+        if role[a] != role::INTERIOR {
+            row.fill(0.0);
+            return;
+        }
+        for (c, k) in row.iter_mut().zip(fluid.row(a)) {
+            if role[fluid.index[k] as usize] == role::PRESCRIBED {
+                *c = 0.0;
+            }
+        }
+    });
+}
+
+/// `out = from`, except at each buffer particle: the Shepard average `sum_b V_b W_ab from_b /
+/// sum_b V_b W_ab` over its neighbours in the melt (list with `w`), zero where it has none.
+pub fn extrapolate_to_buffer(
+    fluid: &PairList,
+    role: &[u8],
+    (mass, rho): (&[Real], &[Real]),
+    from: &[Real],
+    out: &mut [Real],
+) {
+    out.par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_CHUNK)
+        .for_each(|(a, o)| {
+            if role[a] != role::PRESCRIBED {
+                *o = from[a];
+                return;
+            }
+            let (mut s, mut wsum) = (0.0, 0.0);
+            for k in fluid.row(a) {
+                let b = fluid.index[k] as usize;
+                if role[b] != role::PRESCRIBED {
+                    let w = mass[b] / rho[b] * fluid.w[k];
+                    s += w * from[b];
+                    wsum += w;
+                }
+            }
+            *o = if wsum > 0.0 { s / wsum } else { 0.0 };
+        });
+}
 
 /// The pair coefficients `-8 m_b F_ab / (rho_a + rho_b)^2` (positive) of `-L`.
 pub fn coefficients(fluid: &PairList, mass: &[Real], rho: &[Real], out: &mut Vec<Real>) {
@@ -88,17 +235,23 @@ pub fn divergence(
 }
 
 /// `vel -= dt (G dp) / rho`, the consistent gradient over fluid pairs.
+///
+/// A buffer particle (`role`, empty for none) keeps its prescribed velocity.
 pub fn project(
     fluid: &PairList,
     dt: Real,
     dp: &[Real],
     (rho, mass): (&[Real], &[Real]),
+    role: &[u8],
     vel: &mut [Vec3],
 ) {
     vel.par_iter_mut()
         .enumerate()
         .with_min_len(MIN_CHUNK)
         .for_each(|(a, v)| {
+            if role.get(a) == Some(&role::PRESCRIBED) {
+                return;
+            }
             let mut g = Vec3::zeros();
             for k in fluid.row(a) {
                 let b = fluid.index[k] as usize;
@@ -182,7 +335,7 @@ mod tests {
         let sq: Vec<Real> = cloud.pos.iter().map(|p| p.x * p.x).collect();
         let mut v = vec![Vec3::zeros(); m];
         // v -= dt G p / rho with dt = rho: v = -G p.
-        project(&fl, 1000.0, &sq, (&rho, &mass), &mut v);
+        project(&fl, 1000.0, &sq, (&rho, &mass), &[], &mut v);
         let grad_err =
             (-v[a] - Vec3::new(2.0 * cloud.pos[a].x, 0.0, 0.0)).norm() / (2.0 * cloud.pos[a].x);
         println!("at the centre of a {n}^3 lattice: -L {:.5e} (want {:.5e}, {lap_err:.1e}); div {:.5} ({div_err:.1e}); grad {:?} ({grad_err:.1e})", y[a], -2e-3, div[a], -v[a]);

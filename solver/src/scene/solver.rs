@@ -177,9 +177,9 @@ pub(super) fn validate(raw: Option<&RawSolver>, file: &str) -> Result<Solver, Sc
     }))
 }
 
-/// What the implicit step does not yet do, refused with the field to change: it is for confined
-/// flow (walls and periodic axes, the cavity full from the start), Newtonian, with the Morris
-/// viscous form and the consistent pressure gradient.
+/// What the implicit step does not yet do, refused with the field to change: it is Newtonian,
+/// with the Morris viscous form and the consistent pressure gradient, without the explicit
+/// step's stabilisers.
 pub(super) fn check_supported(scene: &Scene) -> Result<(), SceneError> {
     if scene.method.solver.implicit().is_none() {
         return Ok(());
@@ -193,22 +193,6 @@ pub(super) fn check_supported(scene: &Scene) -> Result<(), SceneError> {
             &format!("solver = implicit does not yet support {what}"),
         ))
     };
-    if scene.process.inflow.is_some() {
-        return no(
-            "inflow",
-            "given",
-            "inflow: it is for confined flow (walls and periodic axes); remove \"inflow\" or use \
-             solver = explicit",
-        );
-    }
-    if scene.process.initial != super::InitialFill::Full {
-        return no(
-            "initial",
-            &format!("{:?}", scene.process.initial),
-            "a free surface (initial not full): it is for confined flow; set \"initial\": \"full\" \
-             or use solver = explicit",
-        );
-    }
     if scene.material.viscosity.is_shear_dependent() {
         return no(
             "fluid.viscosity.model",
@@ -235,10 +219,9 @@ pub(super) fn check_supported(scene: &Scene) -> Result<(), SceneError> {
     // Free-surface and stabilisation terms of the explicit step; `walls.tension = false`
     // clamps the wall pressure at zero, which the implicit step's zero-mean pressure is not.
     let m = &scene.method;
-    let explicit_only: [(&str, bool); 6] = [
+    let explicit_only: [(&str, bool); 5] = [
         ("density_diffusion", m.density_diffusion > 0.0),
         ("xsph", m.xsph > 0.0),
-        ("shifting", m.shifting > 0.0),
         ("density_reinit", m.density_reinit > 0),
         ("walls.repulsion", m.wall_repulsion),
         ("walls.tension", !m.wall_tension),

@@ -9,9 +9,10 @@ use crate::integrate;
 use crate::krylov::{self, Space, Stop};
 use crate::math::{Real, Vec3};
 use crate::neighbors::Wrap;
+use crate::particles::kind;
 use crate::passes::implicit_viscosity::{self as visc, Fluid, Operator, Walls};
 use crate::passes::neighbour_list::{Factors, PairList};
-use crate::passes::pressure_poisson as ppe;
+use crate::passes::pressure_poisson::{self as ppe, role};
 use crate::passes::StepContext;
 use crate::scene::ImplicitSettings;
 use rayon::prelude::*;
@@ -57,11 +58,20 @@ pub struct SolveFigures {
     pub pressure_residual_sum: f64,
     /// The largest final relative residual of a pressure solve.
     pub pressure_residual_max: f64,
+    /// Iterations of the solves that take the density part out of the pressure (free-surface
+    /// scenes), summed over the steps.
+    pub density_iterations: u64,
 }
 
 impl SolveFigures {
-    fn add(&mut self, viscous: &krylov::Report, pressure: &krylov::Report) {
+    fn add(
+        &mut self,
+        viscous: &krylov::Report,
+        pressure: &krylov::Report,
+        density: &krylov::Report,
+    ) {
         self.steps += 1;
+        self.density_iterations += density.iterations as u64;
         self.viscous_iterations += viscous.iterations as u64;
         self.viscous_max = self.viscous_max.max(viscous.iterations);
         self.viscous_residual_sum += viscous.residual as f64;
@@ -103,6 +113,9 @@ pub struct SolveLog {
     pub fluid_pairs: usize,
     /// Fluid-wall pairs of the last neighbour list.
     pub wall_pairs: usize,
+    /// Steps whose pressure kept the density part of its increment (its solve did not
+    /// converge).
+    pub density_fallbacks: u64,
 }
 
 /// What the implicit step keeps: its settings, the step's neighbour lists and coefficients,
@@ -133,6 +146,26 @@ pub(super) struct Implicit {
     p_increment: Vec<Real>,
     /// The viscous velocity change `v* - v^n` of the last committed step (the warm start).
     pub dv_prev: Vec<Vec3>,
+    /// The pressure increment of the last committed step (the pressure solve's warm start).
+    pub dp_prev: Vec<Real>,
+    /// Whether the scene has a free surface or an inflow: the particles then have roles.
+    free_surface: bool,
+    /// The role of each fluid particle ([`ppe::role`]; empty without a free surface).
+    role: Vec<u8>,
+    /// Surface particles this step.
+    surface: usize,
+    /// Scratch of the search for interior particles cut off from the surface.
+    queue: Vec<u32>,
+    /// Kernel sum `sum_b V_b W_ab` of each particle this step (1 in an unstrained bulk).
+    kernel_sum: Vec<Real>,
+    /// The compression each particle's increment undoes this step (the source's density
+    /// part), dimensionless.
+    q: Vec<Real>,
+
+    /// The solve of the density part of the increment.
+    density: krylov::Report,
+    /// Scratch for the extrapolations, one per particle.
+    scratch: Vec<Real>,
     dv_new: Vec<Vec3>,
     space_v: Space<Vec3>,
     space_p: Space<Real>,
@@ -145,7 +178,12 @@ pub(super) struct Implicit {
 
 impl Implicit {
     /// The state of a scene with `n` fluid particles.
-    pub fn new(settings: ImplicitSettings, ghost_walls: bool, n: usize) -> Self {
+    pub fn new(
+        settings: ImplicitSettings,
+        ghost_walls: bool,
+        free_surface: bool,
+        n: usize,
+    ) -> Self {
         let solver = if ghost_walls {
             ViscousSolver::BiCgStab
         } else {
@@ -170,6 +208,17 @@ impl Implicit {
             dp: vec![0.0; n],
             p_increment: vec![0.0; n],
             dv_prev: vec![Vec3::zeros(); n],
+            dp_prev: vec![0.0; n],
+
+            free_surface,
+            role: Vec::new(),
+            surface: 0,
+            kernel_sum: Vec::new(),
+            queue: Vec::new(),
+            q: vec![0.0; n],
+
+            density: krylov::Report::default(),
+            scratch: vec![0.0; n],
             dv_new: vec![Vec3::zeros(); n],
             space_v: Space::default(),
             space_p: Space::default(),
@@ -204,9 +253,54 @@ impl Implicit {
             + b(&self.dp)
             + b(&self.p_increment)
             + b(&self.dv_prev)
+            + b(&self.dp_prev)
+            + b(&self.role)
+            + b(&self.kernel_sum)
+            + b(&self.q)
+            + b(&self.scratch)
             + b(&self.dv_new)
             + self.space_v.bytes()
             + self.space_p.bytes()
+    }
+}
+
+impl Implicit {
+    /// Sizes the per-particle arrays for `n` fluid particles (an inflow adds particles at the
+    /// end; the new ones start with no warm start).
+    pub fn fit(&mut self, n: usize) {
+        self.rhs.resize(n, Vec3::zeros());
+        self.source.resize(n, 0.0);
+        self.div.resize(n, 0.0);
+        self.dp.resize(n, 0.0);
+        self.p_increment.resize(n, 0.0);
+        self.dv_prev.resize(n, Vec3::zeros());
+        self.dv_new.resize(n, Vec3::zeros());
+        self.dp_prev.resize(n, 0.0);
+
+        self.scratch.resize(n, 0.0);
+        self.q.resize(n, 0.0);
+    }
+}
+
+/// The fraction of a particle's compression the pressure solve undoes in one step.
+const DENSITY_RATE: Real = 0.1;
+/// Most iterations of the solve that takes the density part out of the pressure increment.
+const DENSITY_MAX_ITERATIONS: u32 = 500;
+
+/// Removes the mass-weighted mean of `x` over the interior particles (`role`) only, leaving
+/// the surface and buffer rows, whose unknowns the solve does not move, at their values.
+fn remove_interior_mean(x: &mut [Real], mass: &[Real], role: &[u8]) {
+    let (mx, m) = x
+        .iter()
+        .zip(mass)
+        .zip(role)
+        .filter(|(_, &r)| r == role::INTERIOR)
+        .fold((0.0, 0.0), |(s, w), ((x, m), _)| (s + m * x, w + m));
+    if m > 0.0 {
+        let mean = mx / m;
+        for (x, _) in x.iter_mut().zip(role).filter(|(_, &r)| r == role::INTERIOR) {
+            *x -= mean;
+        }
     }
 }
 
@@ -239,24 +333,19 @@ impl Simulation {
         let (pos, n) = (&self.fluid.pos, self.fluid.len());
         let bpos = &self.boundary.pos;
         let ghost = imp.solver == ViscousSolver::BiCgStab;
-        let lap_grad = Factors {
+        // With a free surface, the kernel values give the kernel sums that find it and the
+        // Shepard weights of the buffer's pressure.
+        let fluid = Factors {
             lap_grad: true,
-            w: false,
+            w: imp.free_surface,
         };
-        imp.fluid.build(
-            &ctx,
-            n,
-            |a| pos[a],
-            |_| true,
-            ctx.fluid_start,
-            pos,
-            lap_grad,
-        );
+        imp.fluid
+            .build(&ctx, n, |a| pos[a], |_| true, ctx.fluid_start, pos, fluid);
         // With ghost walls, the wall pairs' kernel values give each particle's own weight in
         // the ghost average (the Jacobi diagonal).
         let wall = Factors {
-            w: ghost,
-            ..lap_grad
+            lap_grad: true,
+            w: ghost || imp.free_surface,
         };
         imp.wall.build(
             &ctx,
@@ -289,6 +378,23 @@ impl Simulation {
         imp.log.wall_pairs = imp.wall.len();
     }
 
+    /// The role of each particle in the solves: an inflow buffer particle has its velocity
+    /// prescribed; a particle whose kernel sum over the melt, the buffer and the walls is low is
+    /// at the free surface, where `p = 0`.
+    pub(super) fn solve_roles(&mut self) {
+        let f = &self.fluid;
+        let imp = self.implicit.as_deref_mut().expect("an implicit scene");
+        let kinds = &f.kind;
+        imp.surface = ppe::roles(
+            (&imp.fluid, &imp.wall),
+            (&f.mass, &f.rho),
+            (self.kernel.w(0.0), self.boundary.volume),
+            |a| kind::is_buffer(kinds[a]),
+            (&mut imp.role, &mut imp.kernel_sum),
+        );
+        imp.surface += ppe::close_islands(&imp.fluid, &mut imp.role, &mut imp.queue);
+    }
+
     /// Backward Euler on the viscous term, with the body force and the start's pressure
     /// gradient on the right: `v*` into `vel_pred`.
     pub(super) fn viscous_predictor(&mut self, dt: Real) -> Result<(), SolverError> {
@@ -308,7 +414,17 @@ impl Simulation {
             volume: self.boundary.volume,
         };
         let lists = (&imp.fluid, &imp.wall);
-        visc::coefficients(dt, &fluid, &walls, lists, &mut imp.cf, &mut imp.cw);
+        let role = &imp.role;
+        let prescribed = |a: usize| role.get(a) == Some(&role::PRESCRIBED);
+        visc::coefficients(
+            dt,
+            &fluid,
+            &walls,
+            lists,
+            prescribed,
+            &mut imp.cf,
+            &mut imp.cw,
+        );
         visc::rhs(dt, body_force, &fluid, &walls, lists, &mut imp.rhs);
         let ghost = imp.solver == ViscousSolver::BiCgStab;
         let op = Operator {
@@ -325,6 +441,20 @@ impl Simulation {
             .zip(f.vel.par_iter().zip(imp.dv_prev.par_iter()))
             .with_min_len(4096)
             .for_each(|(x, (v, dv))| *x = v + dv);
+        // The buffer's rows are the identity: start from, and solve for, the gate's motion at
+        // the step's end.
+        if let Some(inf) = &self.inflow {
+            let t = self.time + dt;
+            x.par_iter_mut()
+                .zip(imp.rhs.par_iter_mut())
+                .enumerate()
+                .with_min_len(4096)
+                .filter(|(a, _)| prescribed(*a))
+                .for_each(|(a, (x, b))| {
+                    *x = inf.normal * inf.speed(&f.pos[a], t);
+                    *b = *x;
+                });
+        }
         let stop = Stop {
             tol: imp.settings.tolerance,
             x_weight: 1.0,
@@ -367,11 +497,16 @@ impl Simulation {
         Ok(())
     }
 
-    /// The pressure increment that makes `v*` divergence-free (its mean zero).
+    /// The pressure increment that makes `v*` divergence-free: zero at the free surface, or
+    /// (confined) with a zero mean.
     pub(super) fn pressure_increment(&mut self, dt: Real) -> Result<(), SolverError> {
         let (f, ws) = (&self.fluid, &self.ws);
         let imp = self.implicit.as_deref_mut().expect("an implicit scene");
         ppe::coefficients(&imp.fluid, &f.mass, &f.rho, &mut imp.cp);
+        let roles = imp.free_surface;
+        if roles {
+            ppe::restrict(&imp.fluid, &imp.role, &mut imp.cp);
+        }
         ppe::inverse_diagonal(&imp.fluid, &imp.cp, &mut imp.dinv_p);
         ppe::divergence(
             (&imp.fluid, &imp.wall),
@@ -380,14 +515,56 @@ impl Simulation {
             (&ws.wall_rho, self.boundary.volume),
             &mut imp.div,
         );
-        // -L dp = -div v* / dt, with a compatible (zero-mean) source.
+        // -L dp = -div v* / dt on the interior; zero on the rows the solve does not move.
+        let role = &imp.role;
+        let interior = |a: usize| !roles || role[a] == role::INTERIOR;
+        // With a free surface the source also holds the particles' compression
+        // `e = max(sum_b V_b W_ab - 1, 0)`, undone at the rate DENSITY_RATE per step (the
+        // density-invariant source of Shao & Lo 2003): the projection keeps the velocity
+        // divergence-free only as far as the discrete divergence and gradient agree, and
+        // without it the particles crowd (25 % over a strip's fill at H = 4 dx) and slip
+        // through the walls. Its part of the increment moves the particles but is kept out of
+        // the pressure (below).
+        let sums = &imp.kernel_sum;
+        // A row left without coefficients (an interior particle whose neighbours are all in
+        // the buffer) has no equation: no source either.
+        let dinv = &imp.dinv_p;
+        let interior = |a: usize| interior(a) && dinv[a] > 0.0;
+        let compression = |a: usize| {
+            if roles && role[a] == role::INTERIOR && dinv[a] > 0.0 {
+                DENSITY_RATE * (sums[a] - 1.0).max(0.0)
+            } else {
+                0.0
+            }
+        };
         imp.source
             .par_iter_mut()
+            .zip(imp.q.par_iter_mut())
             .zip(imp.div.par_iter())
+            .enumerate()
             .with_min_len(4096)
-            .for_each(|(s, d)| *s = -d / dt);
+            .for_each(|(a, ((s, q), d))| {
+                *q = compression(a);
+                *s = if interior(a) {
+                    -d / dt + *q / (dt * dt)
+                } else {
+                    0.0
+                };
+            });
+        // Without a Dirichlet row -L is singular: a compatible (zero-mean) source, and an
+        // increment with a zero mean.
+        let confined = !roles || imp.surface == 0;
         let mut partial = std::mem::take(&mut imp.partial);
-        krylov::remove_mean(&mut imp.source, &f.mass, &mut partial);
+        let mass = &f.mass;
+        let mut remove_mean = |x: &mut [Real], partial: &mut Vec<Real>| {
+            if !confined {
+            } else if roles {
+                remove_interior_mean(x, mass, role);
+            } else {
+                krylov::remove_mean(x, mass, partial);
+            }
+        };
+        remove_mean(&mut imp.source, &mut partial);
         // The reference: |v*| / (h dt), the divergence over dt of a velocity that changes by
         // itself over a smoothing length (docs/method.md, section 20).
         let h = self.kernel.h();
@@ -404,8 +581,14 @@ impl Simulation {
             floor: v_norm / (h * dt),
             max_iterations: imp.settings.max_iterations,
         };
-        imp.dp.fill(0.0);
-        let (fl, cp, mass) = (&imp.fluid, &imp.cp, &f.mass);
+        // Warm start: the last step's increment, on the interior.
+        let dp_prev = &imp.dp_prev;
+        imp.dp
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(a, x)| *x = if interior(a) { dp_prev[a] } else { 0.0 });
+        let (fl, cp) = (&imp.fluid, &imp.cp);
         let report = krylov::cg(
             &mut imp.space_p,
             |x, y| ppe::apply(fl, cp, x, y),
@@ -414,26 +597,94 @@ impl Simulation {
             &imp.dinv_p,
             mass,
             stop,
-            |z, partial| krylov::remove_mean(z, mass, partial),
+            &mut remove_mean,
         );
-        krylov::remove_mean(&mut imp.dp, mass, &mut partial);
+        remove_mean(&mut imp.dp, &mut partial);
+        // The compression's part of the increment, `q / dt^2` with `-L q = e` (by linearity),
+        // which is not a pressure.
+        let mut density = krylov::Report::default();
+        if roles {
+            let q_norm = imp
+                .q
+                .iter()
+                .zip(mass)
+                .map(|(q, m)| m * q * q)
+                .sum::<Real>()
+                .sqrt();
+            if q_norm > 0.0 {
+                imp.scratch.par_iter_mut().for_each(|x| *x = 0.0);
+                let stop = Stop {
+                    tol: imp.settings.tolerance,
+                    x_weight: 0.0,
+                    floor: q_norm,
+                    max_iterations: DENSITY_MAX_ITERATIONS.min(imp.settings.max_iterations),
+                };
+                density = krylov::cg(
+                    &mut imp.space_p,
+                    |x, y| ppe::apply(fl, cp, x, y),
+                    &imp.q,
+                    &mut imp.scratch,
+                    &imp.dinv_p,
+                    mass,
+                    stop,
+                    &mut remove_mean,
+                );
+                remove_mean(&mut imp.scratch, &mut partial);
+                if !density.converged {
+                    // A part of the melt cut off from the surface by the buffer and the walls
+                    // makes this system singular: this step the pressure keeps the density
+                    // part of its increment.
+                    imp.scratch.par_iter_mut().for_each(|x| *x = 0.0);
+                    imp.log.density_fallbacks += 1;
+                }
+            } else {
+                imp.scratch.par_iter_mut().for_each(|x| *x = 0.0);
+            }
+        }
         // The pressure's increment: in the rotational form less mu div v* (docs/method.md,
-        // section 20), with its mean removed too (a confined flow fixes no pressure level).
+        // section 20); at the surface what brings p back to zero.
         let rotational = imp.settings.rotational;
-        let mu = &ws.mu;
+        let (mu, p) = (&ws.mu, &ws.p);
+        let dp = &imp.dp;
+        let div = &imp.div;
+        let moved = &imp.scratch;
+        let inv_dt2 = 1.0 / (dt * dt);
         imp.p_increment
             .par_iter_mut()
             .enumerate()
             .with_min_len(4096)
             .for_each(|(a, q)| {
-                *q = imp.dp[a];
-                if rotational {
-                    *q -= mu[a] * imp.div[a];
-                }
+                *q = if !roles {
+                    dp[a] - if rotational { mu[a] * div[a] } else { 0.0 }
+                } else if role[a] == role::INTERIOR {
+                    dp[a] - moved[a] * inv_dt2 - if rotational { mu[a] * div[a] } else { 0.0 }
+                } else {
+                    -p[a]
+                };
             });
-        krylov::remove_mean(&mut imp.p_increment, mass, &mut partial);
+        if !roles {
+            krylov::remove_mean(&mut imp.p_increment, mass, &mut partial);
+        } else if self.inflow.is_some() {
+            // The buffer takes the new pressure of the melt in front, and (for the projection
+            // of the melt next to it) its increment: a Neumann boundary, as the walls are.
+            let rho = &f.rho;
+            imp.scratch
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(4096)
+                .for_each(|(a, s)| *s = p[a] + imp.p_increment[a]);
+            ppe::extrapolate_to_buffer(fl, role, (mass, rho), &imp.scratch, &mut imp.source);
+            for (a, q) in imp.p_increment.iter_mut().enumerate() {
+                if role[a] == role::PRESCRIBED {
+                    *q = imp.source[a] - p[a];
+                }
+            }
+            ppe::extrapolate_to_buffer(fl, role, (mass, rho), &imp.dp, &mut imp.scratch);
+            std::mem::swap(&mut imp.dp, &mut imp.scratch);
+        }
         imp.partial = partial;
         imp.pressure = report;
+        imp.density = density;
         if !report.converged {
             return Err(self.not_converged("pressure", report, dt));
         }
@@ -449,6 +700,7 @@ impl Simulation {
             dt,
             &imp.dp,
             (&f.rho, &f.mass),
+            &imp.role,
             &mut self.ws.vel_pred,
         );
     }
@@ -462,7 +714,7 @@ impl Simulation {
             dt,
             &f.pos,
             &ws.vel_pred,
-            (&ws.acc, &[], &[]),
+            (&ws.acc, &[], &ws.shift),
             self.grid_lo,
             self.period,
             &mut ws.pos_new,
@@ -493,15 +745,14 @@ impl Simulation {
         std::mem::swap(&mut f.pos, &mut ws.pos_new);
         std::mem::swap(&mut f.vel, &mut ws.vel_pred);
         std::mem::swap(&mut imp.dv_prev, &mut imp.dv_new);
+        imp.dp_prev.copy_from_slice(&imp.dp);
         ws.p.par_iter_mut()
             .zip(imp.p_increment.par_iter())
             .with_min_len(4096)
             .for_each(|(p, dp)| *p += dp);
-        // The sort bins the committed positions.
-        ws.pos_new.copy_from_slice(&f.pos);
-        let (viscous, pressure) = (imp.viscous, imp.pressure);
-        imp.log.frame.add(&viscous, &pressure);
-        imp.log.total.add(&viscous, &pressure);
+        let (viscous, pressure, density) = (imp.viscous, imp.pressure, imp.density);
+        imp.log.frame.add(&viscous, &pressure, &density);
+        imp.log.total.add(&viscous, &pressure, &density);
         let (v_max, ke) = f
             .vel
             .par_iter()

@@ -85,6 +85,10 @@ pub enum Pass {
     /// weights). Reads `pos`, the cell lists, the boundary, the wall Shepard sums; writes the
     /// lists.
     NeighbourList,
+    /// Implicit step with a free surface or an inflow: the role of each particle in the
+    /// solves (buffer, surface, interior). Reads the lists, `kind`, `rho`, `mass`; writes the
+    /// roles.
+    FreeSurface,
     /// Implicit step: the backward-Euler viscous predictor with the body force and the
     /// gradient of `p`. Reads `vel`, `p`, `mu`, `rho`, `mass`, the wall pressure, the lists and
     /// the warm start; writes `vel_pred` (v*) and the next warm start. Stops the run if the
@@ -126,6 +130,7 @@ impl Pass {
             Pass::TimeStep => "time step",
             Pass::ImplicitState { .. } => "implicit state",
             Pass::NeighbourList => "neighbour list",
+            Pass::FreeSurface => "free surface",
             Pass::ViscousPredictor => "viscous predictor",
             Pass::PressureIncrement => "pressure increment",
             Pass::Projection => "projection",
@@ -173,6 +178,8 @@ pub struct Features {
     pub inflow: bool,
     /// The scene runs the implicit step (`"solver": "implicit"`).
     pub implicit: bool,
+    /// The melt has a free surface (an inflow, or a cavity not full at the start).
+    pub free_surface: bool,
 }
 
 impl Features {
@@ -193,6 +200,7 @@ impl Features {
             skip_far_boundary: true,
             inflow,
             implicit: scene.method.solver.implicit().is_some(),
+            free_surface: inflow || scene.process.initial != crate::scene::InitialFill::Full,
         }
     }
 }
@@ -339,15 +347,24 @@ impl Pipeline {
         if features.walls {
             passes.push(Pass::WallPressure);
         }
+        passes.push(Pass::NeighbourList);
+        if features.free_surface {
+            passes.push(Pass::FreeSurface);
+        }
         passes.extend([
-            Pass::NeighbourList,
             Pass::ViscousPredictor,
             Pass::PressureIncrement,
             Pass::Projection,
-            Pass::Advect,
-            Pass::Sort,
-            Pass::TimeStep,
         ]);
+        passes.push(Pass::Advect);
+        if features.inflow {
+            passes.push(Pass::InflowRelease);
+        }
+        passes.push(Pass::Sort);
+        if features.shifting {
+            passes.push(Pass::Shifting(scene.method.shifting));
+        }
+        passes.push(Pass::TimeStep);
         Self {
             passes,
             rates: 0..0,

@@ -154,6 +154,7 @@ impl Simulation {
             Box::new(super::implicit::Implicit::new(
                 *settings,
                 ghost,
+                features.free_surface,
                 fluid.len(),
             ))
         });

@@ -76,6 +76,7 @@ impl Simulation {
             Pass::TimeStep => self.update_dt(),
             Pass::ImplicitState { nu } => self.implicit_state(nu),
             Pass::NeighbourList => self.neighbour_list(wrap),
+            Pass::FreeSurface => self.solve_roles(),
             Pass::ViscousPredictor => self.viscous_predictor(dt)?,
             Pass::PressureIncrement => self.pressure_increment(dt)?,
             Pass::Projection => self.projection(dt),
@@ -99,6 +100,11 @@ impl Simulation {
 
     /// Sorts the fluid by the cell of `pos_new` and reorders every per-particle array with it.
     pub(super) fn sort_fluid(&mut self) {
+        if let Some(imp) = self.implicit.as_deref_mut() {
+            // The implicit step sorts the committed positions, the inflow's new ones included.
+            imp.fit(self.fluid.len());
+            self.ws.pos_new.copy_from_slice(&self.fluid.pos);
+        }
         let sorted = self
             .fluid_cells
             .sort(&self.grid, &self.ws.pos_new)
@@ -139,6 +145,7 @@ impl Simulation {
         if let Some(imp) = self.implicit.as_deref_mut() {
             // The implicit step's own state: the pressure and the warm start.
             permute(&mut ws.p, perm, &mut ws.tmp_r);
+            permute(&mut imp.dp_prev, perm, &mut ws.tmp_r);
             permute(&mut imp.dv_prev, perm, &mut ws.tmp_v);
         }
     }
@@ -184,7 +191,7 @@ impl Simulation {
         std::mem::swap(&mut ws.p, &mut ws.tmp_r);
     }
 
-    fn wall_state<W: Wrap>(&mut self, wrap: W) {
+    pub(super) fn wall_state<W: Wrap>(&mut self, wrap: W) {
         let ctx = context!(self, wrap);
         let ws = &mut self.ws;
         let near = FluidNear {

@@ -288,6 +288,8 @@ pub fn run_suite() -> anyhow::Result<Outcome> {
             ));
         }
     }
+    // Part 3: the film-gated strip, a third filled (further on, the run fails: docs/validation.md).
+    let strip = strip_fill(&mut md, &mut checks)?;
     let _ = writeln!(
         md,
         "\n## Plots\n\n![very viscous pipe profiles](viscous_profiles.svg)"
@@ -295,11 +297,119 @@ pub fn run_suite() -> anyhow::Result<Outcome> {
     let results = vec![
         serde_json::json!({"case": "viscous_pipe", "runs": json_runs(&viscous)}),
         serde_json::json!({"case": "startup_pipe", "runs": json_runs(&startup)}),
+        serde_json::json!({"case": "strip", "rows": strip}),
     ];
     Outcome::finish("implicit", OUT, md, checks, results)
 }
 
 /// One row per run: the frames' errors, the step, the solves, the cost.
+/// The film-gated strip (docs/cases.md, case 9) at dx = 0.25 mm to t = 0.2 s, a third filled: the
+/// gate pressure of `fill.csv` against `G x_front`, every 5 mm of front; returns the rows
+/// `[t, x_front, p_gate, ratio]`.
+fn strip_fill(md: &mut String, checks: &mut Vec<(String, bool)>) -> anyhow::Result<Vec<[f64; 4]>> {
+    // G = 12 mu Q / (W H^3 k), k = 0.874 for W/H = 5.
+    let (mu, u, w, h) = (1000.0, 0.1, 0.01, 0.002);
+    let k = 1.0
+        - 192.0 * h / (std::f64::consts::PI.powi(5) * w)
+            * [1.0f64, 3.0, 5.0, 7.0]
+                .iter()
+                .map(|n| (n * std::f64::consts::PI * w / (2.0 * h)).tanh() / n.powi(5))
+                .sum::<f64>();
+    let g = 12.0 * mu * u * w * h / (w * h * h * h * k);
+    let dir = PathBuf::from(OUT).join("strip");
+    let scene = Scene::load(
+        Path::new("molds/strip.json"),
+        &["t_end=0.2".into(), "output.interval=0.05".into()],
+    )?;
+    let opts = RunOptions {
+        out_dir: Some(dir.clone()),
+        progress: Progress::Quiet,
+    };
+    let mut outside = 0;
+    let summary = run_scene(scene, &opts, |sim| {
+        let f = sim.fluid();
+        outside = f
+            .pos
+            .iter()
+            .zip(&f.kind)
+            .filter(|(x, &kd)| {
+                kd == sprue::particles::kind::FLUID
+                    && (!(-1e-4..=2.1e-3).contains(&(x.z as f64)) || (x.y as f64).abs() > 5.1e-3)
+            })
+            .count();
+    })?;
+    let csv = std::fs::read_to_string(dir.join("fill.csv"))?;
+    let all: Vec<[f64; 4]> = csv
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let c: Vec<f64> = l.split(',').filter_map(|v| v.parse().ok()).collect();
+            let x = c.get(1)? * 0.06;
+            Some([c[0], x, c[4], if x > 0.0 { c[4] / (g * x) } else { 0.0 }])
+        })
+        .collect();
+    let mut rows = Vec::new();
+    for mm in (5..=60).step_by(5) {
+        if let Some(r) = all.iter().find(|r| r[1] >= mm as f64 * 1e-3) {
+            rows.push(*r);
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\n## Film-gated strip (molds/strip.json), dx = 0.25 mm, to t = 0.2 s\n\n\
+         mu = {mu} Pa s, U = {u} m/s over the whole 10 x 2 mm end face; duct flow behind the \
+         front: p_gate = G x_front, G = 12 mu Q / (W H^3 k) = {g:.4e} Pa/m (k = {k:.4}); \
+         x_front = fill fraction x 60 mm. {} steps in {:.0} s; {:.1} viscous and {:.1} pressure \
+         iterations a step on average; {outside} melt particles past the walls at the end.\n",
+        summary.steps,
+        summary.wall_time_s,
+        summary
+            .implicit
+            .as_ref()
+            .map_or(0.0, |i| i.viscous_iterations_mean),
+        summary
+            .implicit
+            .as_ref()
+            .map_or(0.0, |i| i.pressure_iterations_mean),
+    );
+    let _ = writeln!(
+        md,
+        "| t (s) | x_front (mm) | p_gate (Pa) | G x_front (Pa) | ratio |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|");
+    for r in &rows {
+        let _ = writeln!(
+            md,
+            "| {:.4} | {:.2} | {:.4e} | {:.4e} | {:.3} |",
+            r[0],
+            r[1] * 1e3,
+            r[2],
+            g * r[1],
+            r[3]
+        );
+        println!(
+            "metric implicit case=strip t={:.4} x_front_mm={:.2} p_gate={:.4e} ratio={:.4}",
+            r[0],
+            r[1] * 1e3,
+            r[2],
+            r[3]
+        );
+    }
+    let worst = rows.iter().map(|r| (r[3] - 1.0).abs()).fold(0.0, f64::max);
+    checks.push((
+        format!(
+            "strip: the gate pressure within 5 % of G x_front once the front is past 5 mm (largest deviation {:.1} %)",
+            100.0 * worst
+        ),
+        !rows.is_empty() && worst <= 0.05,
+    ));
+    checks.push((
+        format!("strip: no melt through the walls ({outside} particles)"),
+        outside == 0,
+    ));
+    Ok(rows)
+}
+
 fn table(md: &mut String, runs: &[CaseRun], nu: f64) {
     let Some(first) = runs.first() else { return };
     let times: Vec<String> = first

@@ -1,0 +1,101 @@
+//! The implicit step filling the film-gated strip (`molds/strip.json`: 60 x 10 x 2 mm, gated
+//! over its x = 0 end face, a Newtonian melt of 1,000 Pa s at 0.1 m/s) at a coarse dx = 0.5 mm
+//! (4 particles across the thickness) to t = 0.15 s, a quarter of the fill: the inflow buffer,
+//! the free front at p = 0, the density correction and the fill map together.
+//!
+//! Behind the front the flow is duct flow, so the gate pressure grows as G x_front with
+//! G = 12 mu Q / (W H^3 k) = 3.43e8 Pa/m (k = 0.874 for W/H = 5). At this resolution the
+//! pressure is low: measured 0.65 G x_front at the end (0.86 at dx = 0.25 mm, 8 across; see
+//! docs/validation.md). The bounds are set from those measurements.
+
+// Casts from `Real` are no-ops in the f64 build, needed with sprue's f32 feature.
+#![allow(clippy::unnecessary_cast)]
+
+use sprue::particles::kind;
+use sprue::run::{run, Progress, RunOptions};
+use sprue_tests::scene;
+
+/// Gate pressure over front position in duct flow, Pa/m.
+const G: f64 = 12.0 * 1000.0 * (0.1 * 0.01 * 0.002) / (0.01 * 0.002 * 0.002 * 0.002 * 0.874);
+
+#[test]
+fn strip_fills_with_a_gate_pressure_growing_with_the_front() {
+    let scene = scene(
+        "strip.json",
+        &["dx=5e-4", "t_end=0.15", "output.interval=0.05"],
+    );
+    let dir = std::env::temp_dir().join(format!("sprue-strip-{}", std::process::id()));
+    let opts = RunOptions {
+        out_dir: Some(dir.clone()),
+        progress: Progress::Quiet,
+    };
+    let (mut outside, mut section, mut fluid) = (0, 0, 0);
+    let summary = run(scene, &opts, |sim| {
+        let f = sim.fluid();
+        (outside, section, fluid) = (0, 0, 0);
+        for (x, &k) in f.pos.iter().zip(&f.kind) {
+            if k != kind::FLUID {
+                continue;
+            }
+            let (x, y, z) = (x.x as f64, x.y as f64, x.z as f64);
+            fluid += 1;
+            // Past the cavity's walls by more than a fifth of a spacing.
+            if !(-1e-4..=2.1e-3).contains(&z) || y.abs() > 5.1e-3 || x > 60.1e-3 {
+                outside += 1;
+            }
+            if (1e-3..4e-3).contains(&x) {
+                section += 1;
+            }
+        }
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    let csv = std::fs::read_to_string(dir.join("fill.csv")).expect("fill.csv");
+    let _ = std::fs::remove_dir_all(&dir);
+    // (t, x_front = fill fraction x 60 mm, gate pressure) of every fill update.
+    let rows: Vec<(f64, f64, f64)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+            (c[0], c[1] * 0.06, c[4])
+        })
+        .collect();
+    let past: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.1 > 5e-3)
+        .map(|&(_, x, p)| p / (G * x))
+        .collect();
+    let (t_end, x_end, p_end) = *rows.last().unwrap();
+    let ratio_end = p_end / (G * x_end);
+    let (lo, hi) = past
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &r| (a.min(r), b.max(r)));
+    // The front against the volume injected, Q t / A = U t.
+    let front_err = x_end / (0.1 * t_end) - 1.0;
+    // Particles per mm of strip between x = 1 and 4 mm, against the lattice's 20 x 4 x 2.
+    let packing = section as f64 / 3.0 / 160.0;
+    println!(
+        "strip at dx = 0.5 mm, t = {t_end:.4} s: x_front {:.2} mm ({:+.1} % against U t), gate \
+         pressure {p_end:.4e} Pa = {ratio_end:.3} G x_front (from {lo:.3} to {hi:.3} past 5 mm, \
+         {} updates); {fluid} melt particles, {outside} through a wall, {packing:.3} of the \
+         lattice's number per mm; {} steps, {:.0} pressure and {:.0} viscous iterations a step",
+        x_end * 1e3,
+        100.0 * front_err,
+        past.len(),
+        summary.steps,
+        summary.implicit.as_ref().unwrap().pressure_iterations_mean,
+        summary.implicit.as_ref().unwrap().viscous_iterations_mean,
+    );
+    assert_eq!(outside, 0, "melt went through a wall");
+    // Measured 1.0125; the density correction keeps the packing.
+    assert!((packing - 1.0).abs() < 0.05, "packing {packing}");
+    // Measured +0.8 %.
+    assert!(front_err.abs() < 0.05, "front {front_err}");
+    // Measured 0.648 at the end, and within 0.52-0.65 past 5 mm: the pressure grows with the
+    // front, low by the coarse resolution's wall drag.
+    assert!(
+        (0.55..0.75).contains(&ratio_end),
+        "gate pressure {ratio_end}"
+    );
+    assert!(hi - lo < 0.2, "ratio {lo}..{hi}");
+}
