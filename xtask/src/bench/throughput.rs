@@ -28,6 +28,12 @@ const CASES: &[Case] = &[
         file: "molds/thin_plate.json",
         overrides: &["dx=2.5e-4", "initial=\"full\""],
     },
+    // The implicit step with its inflow and free front: the strip half full, from rest.
+    Case {
+        label: "strip (implicit, half full), dx = 0.25 mm",
+        file: "molds/strip.json",
+        overrides: &[r#"initial={"box":{"min":[0,-0.005,0],"max":[0.03,0.005,0.002]}}"#],
+    },
 ];
 
 /// Steps before timing (the first steps sort the particles and settle the time step).
