@@ -297,6 +297,14 @@ fn check(scene: &Scene) -> anyhow::Result<()> {
         "estimate   {:.0} s ({basis}; set-up {setup:.2} s)",
         per_step * steps
     );
+    if scene.method.solver.implicit().is_some() && scene.process.inflow.is_some() {
+        // The full cavity is timed at rest, where the solves converge in a few iterations.
+        println!(
+            "           a lower bound: while the front moves the implicit step's solves take \
+             several times the iterations of the timed steps (the strip: 30 minutes to a 23 mm \
+             front, docs/performance.md)"
+        );
+    }
     Ok(())
 }
 
