@@ -516,8 +516,10 @@ impl Simulation {
             &mut imp.div,
         );
         // -L dp = -div v* / dt on the interior; zero on the rows the solve does not move.
-        let role = &imp.role;
-        let interior = |a: usize| !roles || role[a] == role::INTERIOR;
+        // A row left without coefficients (an interior particle whose neighbours are all in
+        // the buffer) has no equation: no source either.
+        let (role, dinv) = (&imp.role, &imp.dinv_p);
+        let interior = |a: usize| (!roles || role[a] == role::INTERIOR) && dinv[a] > 0.0;
         // With a free surface the source also holds the particles' compression
         // `e = max(sum_b V_b W_ab - 1, 0)`, undone at the rate DENSITY_RATE per step (the
         // density-invariant source of Shao & Lo 2003): the projection keeps the velocity
@@ -526,12 +528,8 @@ impl Simulation {
         // through the walls. Its part of the increment moves the particles but is kept out of
         // the pressure (below).
         let sums = &imp.kernel_sum;
-        // A row left without coefficients (an interior particle whose neighbours are all in
-        // the buffer) has no equation: no source either.
-        let dinv = &imp.dinv_p;
-        let interior = |a: usize| interior(a) && dinv[a] > 0.0;
         let compression = |a: usize| {
-            if roles && role[a] == role::INTERIOR && dinv[a] > 0.0 {
+            if roles && interior(a) {
                 DENSITY_RATE * (sums[a] - 1.0).max(0.0)
             } else {
                 0.0
@@ -604,6 +602,7 @@ impl Simulation {
         // which is not a pressure.
         let mut density = krylov::Report::default();
         if roles {
+            imp.scratch.fill(0.0);
             let q_norm = imp
                 .q
                 .iter()
@@ -612,7 +611,6 @@ impl Simulation {
                 .sum::<Real>()
                 .sqrt();
             if q_norm > 0.0 {
-                imp.scratch.par_iter_mut().for_each(|x| *x = 0.0);
                 let stop = Stop {
                     tol: imp.settings.tolerance,
                     x_weight: 0.0,
@@ -631,14 +629,11 @@ impl Simulation {
                 );
                 remove_mean(&mut imp.scratch, &mut partial);
                 if !density.converged {
-                    // A part of the melt cut off from the surface by the buffer and the walls
-                    // makes this system singular: this step the pressure keeps the density
-                    // part of its increment.
-                    imp.scratch.par_iter_mut().for_each(|x| *x = 0.0);
+                    // A system left singular (a part of the melt with no Dirichlet row): this
+                    // step the pressure keeps the density part of its increment.
+                    imp.scratch.fill(0.0);
                     imp.log.density_fallbacks += 1;
                 }
-            } else {
-                imp.scratch.par_iter_mut().for_each(|x| *x = 0.0);
             }
         }
         // The pressure's increment: in the rotational form less mu div v* (docs/method.md,
