@@ -88,26 +88,30 @@ fn pipe_of(
 #[test]
 fn very_viscous_pipe_reaches_the_poiseuille_profile_at_r_over_dx_8() {
     let mut times = None;
-    let (ghost, steps) = pipe("ghost", &mut times);
-    println!("pass times (ghost walls): {}", times.unwrap_or_default());
+    let (mirror, steps) = pipe("mirror", &mut times);
+    println!("pass times (mirrored walls): {}", times.unwrap_or_default());
+    let (ghost, _) = pipe("ghost", &mut None);
     let (zero, _) = pipe("zero", &mut None);
-    assert_eq!(ghost.len(), 5);
+    assert_eq!(mirror.len(), 5);
     // 2 ms at the body-force limit 0.25 sqrt(h / |F|) = 4.4e-5 s: 48 steps (the explicit step's
     // viscous limit 0.125 h^2 / nu = 1.95e-9 s would take a million).
     assert_eq!(steps, 48);
-    // Measured: L_inf 4.184 % at every frame with the ghost wall velocity (the explicit step's
-    // start-up flow reaches 4.17 % at t = 1 s on the same lattice), 16.55 % with zero wall
-    // velocity, which puts the no-slip wall further out.
-    for (g, z) in ghost.iter().zip(&zero) {
+    // Measured: L_inf 2.02 % at every frame with the mirrored wall velocity (the default),
+    // 4.18 % with Adami's ghost velocity (the explicit step's start-up flow reaches 4.17 % at
+    // t = 1 s on the same lattice), whose zero lies about 0.2 dx behind the surface, and
+    // 16.55 % with zero wall velocity, which puts the no-slip wall further out still.
+    for ((m, g), z) in mirror.iter().zip(&ghost).zip(&zero) {
+        assert!(*m < 0.025, "mirrored walls: L_inf {m}");
         assert!(*g < 0.045, "ghost walls: L_inf {g}");
+        assert!(*m < 0.6 * g, "mirrored walls {m} against ghost walls {g}");
         assert!(*z > 3.0 * g, "zero walls {z} against ghost walls {g}");
     }
     // Steady from the first frame on, while the particles move along the pipe.
-    let spread = ghost
+    let spread = mirror
         .iter()
-        .fold(0.0f64, |m, e| m.max((e - ghost[0]).abs()));
+        .fold(0.0f64, |m, e| m.max((e - mirror[0]).abs()));
     println!(
-        "ghost walls: L_inf changes by at most {:.1e} of u_max over the frames",
+        "mirrored walls: L_inf changes by at most {:.1e} of u_max over the frames",
         spread
     );
     assert!(spread < 1e-4, "{spread}");
@@ -128,12 +132,14 @@ fn very_viscous_cross_pipe_reaches_its_steady_profile_at_r_over_dx_8() {
         cross.centre(),
         cross.centre() / newtonian.centre()
     );
-    let (errs, steps) = pipe_of("poiseuille_viscous_cross.json", &model, "ghost", &mut None);
+    let (errs, steps) = pipe_of("poiseuille_viscous_cross.json", &model, "mirror", &mut None);
     assert_eq!((errs.len(), steps), (5, 48));
-    // Measured: L_inf 29.1 % of u_max after 3 steps, 4.58 % after 6, 3.41 % after 13 and
-    // 3.43 % from then on (the Newtonian pipe at the same resolution: 4.18 %).
+    // Measured with the mirrored wall velocity: L_inf 31.7 % of u_max after 3 steps, 9.16 %
+    // after 6, 4.85 % after 13 and 4.81 % from then on (3.43 % with the ghost velocity; at
+    // R/dx = 12 and 16 the mirrored walls give 0.74 % and 1.36 %, the ghost ones 4.84 % and
+    // 0.83 %: the shear rate sees the ghost velocity at the walls, docs/method.md, section 20).
     let last = *errs.last().unwrap();
-    assert!(last < 0.04, "L_inf {last}");
+    assert!(last < 0.05, "L_inf {last}");
     assert!((errs[4] - errs[3]).abs() < 1e-3, "not steady: {errs:?}");
 }
 
@@ -182,7 +188,7 @@ fn a_solve_that_does_not_converge_stops_the_run_with_the_last_good_state() {
     let json: serde_json::Value = serde_json::from_str(&summary).unwrap();
     assert_eq!(json["status"], "not_converged");
     assert_eq!(json["steps"], 0);
-    assert_eq!(json["implicit"]["viscous_solver"], "bicgstab");
+    assert_eq!(json["implicit"]["viscous_solver"], "cg");
     // The initial frame and the last good state.
     assert!(dir.join("frames/frame_0001.vtu").exists());
     let series = std::fs::read_to_string(dir.join("series.csv")).unwrap();

@@ -6,8 +6,8 @@
 //!
 //! Behind the front the flow is duct flow, so the gate pressure grows as G x_front with
 //! G = 12 mu Q / (W H^3 k) = 3.43e8 Pa/m (k = 0.874 for W/H = 5). At this resolution the
-//! pressure is low: measured 0.63 G x_front at t = 0.15 s (0.80-0.82 at dx = 0.25 mm, 8
-//! across; see docs/validation.md). The bounds are set from those measurements.
+//! pressure is low: measured 0.65 G x_front at t = 0.15 s (docs/validation.md). The bounds
+//! are set from those measurements.
 
 // Casts from `Real` are no-ops in the f64 build, needed with sprue's f32 feature.
 #![allow(clippy::unnecessary_cast)]
@@ -89,12 +89,12 @@ fn strip_fills_with_a_gate_pressure_growing_with_the_front() {
         summary.implicit.as_ref().unwrap().viscous_iterations_mean,
     );
     assert_eq!(outside, 0, "melt went through a wall");
-    // Measured 1.017; the density correction keeps the packing.
+    // Measured 1.033; the density correction keeps the packing.
     assert!((packing - 1.0).abs() < 0.05, "packing {packing}");
-    // Measured -3.0 %.
+    // Measured -3.1 %.
     assert!(front_err.abs() < 0.05, "front {front_err}");
-    // Measured 0.630 at the end, and within 0.594-0.636 past 5 mm: the pressure grows with
-    // the front, low by the coarse resolution's wall drag.
+    // Measured 0.654 at the end, and within 0.611-0.655 past 5 mm: the pressure grows with
+    // the front, low at this resolution (docs/validation.md says why).
     assert!(
         (0.55..0.75).contains(&ratio_end),
         "gate pressure {ratio_end}"
@@ -168,16 +168,17 @@ fn strip_fills_to_its_end_wall() {
     );
     assert_eq!(summary.status, "completed");
     assert!(!fill.short_shot);
-    // Measured -4.8 %: the melt draws apart a little as it fills the corners.
+    // Measured +1.2 % (-4.8 % with Adami's ghost wall velocity).
     assert!(
-        (t_fill / expected - 1.0).abs() < 0.07,
+        (t_fill / expected - 1.0).abs() < 0.03,
         "fill time {t_fill} s"
     );
-    // Measured 0.319 G x 60 mm, the largest pressure 1.04 times the gate's.
+    // Measured 0.445 G x 60 mm, the largest pressure 1.03 times the gate's.
     let ratio = p_end / (G * 0.06);
     assert!((0.2..0.6).contains(&ratio), "gate pressure {ratio}");
     assert!(last[5] < 1.5 * p_end, "largest pressure {}", last[5]);
-    // Measured 0.239 mm (0.576 mm without the wall contact): the wall contact keeps each
+    // Measured 0.193 mm (0.239 mm with Adami's ghost wall velocity, 0.576 mm without the wall
+    // contact): the wall contact keeps each
     // particle half a spacing from every wall particle, which still leaves room in the gaps
     // between the wall particles (docs/method.md, section 20).
     assert!(deepest < 0.3e-3, "melt {deepest} m past a wall");

@@ -244,6 +244,15 @@ fn the_implicit_step_takes_what_it_does_and_refuses_the_rest() {
     let settings = s.method.solver.implicit().expect("implicit");
     assert_eq!((settings.tolerance, settings.max_iterations), (1e-6, 2000));
     assert!(settings.rotational);
+    // Its walls default to the mirrored velocity, the explicit step's to the ghost one; the
+    // mirrored velocity is the implicit step's only.
+    use sprue::passes::boundary::NoSlip;
+    assert_eq!(s.method.no_slip, NoSlip::Mirror);
+    assert_eq!(ok(&[]).method.no_slip, NoSlip::Ghost);
+    let ghost = ok(&["solver=implicit", "walls.no_slip=ghost"]);
+    assert_eq!(ghost.method.no_slip, NoSlip::Ghost);
+    let msg = error_with(&["walls.no_slip=mirror"]);
+    assert_mentions(&msg, &["walls.no_slip", "implicit step"]);
     let s = ok(&[r#"solver={"kind":"implicit","tolerance":1e-8,"max_iterations":50}"#]);
     assert_eq!(
         s.method.solver.implicit().map(|i| i.max_iterations),

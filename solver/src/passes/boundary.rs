@@ -19,6 +19,11 @@ pub enum NoSlip {
     Ghost,
     /// Boundary particles keep zero velocity (Morris et al. 1997).
     Zero,
+    /// The implicit step's viscous solve: each wall pair takes the velocity that extrapolates
+    /// the fluid particle's linearly to zero on the mold surface, from the two distances to
+    /// it (Morris et al. 1997, their artificial boundary velocity). Elsewhere (the wall
+    /// pass, the shear rate) it acts as [`NoSlip::Ghost`].
+    Mirror,
     /// Free slip: no viscous or artificial-viscosity force from the walls (the pressure alone
     /// keeps the fluid out), and the ghost velocity is the fluid's own average, so the shear
     /// rate sees no wall shear either.
@@ -98,7 +103,7 @@ pub fn extrapolate<W: Wrap>(
                 *p = ((spw + ctx.body_force.dot(&srx)) / sw).max(p_min);
                 *rho = eos.density(*p);
                 *vg = match no_slip {
-                    NoSlip::Ghost => -svw / sw,
+                    NoSlip::Ghost | NoSlip::Mirror => -svw / sw,
                     NoSlip::Zero => Vec3::zeros(),
                     NoSlip::Free => svw / sw,
                 };

@@ -202,6 +202,37 @@ pub fn rhs(
         });
 }
 
+/// The nearest a fluid particle is taken to be to the mold surface, in particle spacings, in
+/// [`mirror_factors`]: closer (or past it, between wall particles), its mirrored wall velocity
+/// stays that of a particle at this distance, so that the wall term stays finite.
+pub const MIRROR_NEAREST: Real = 0.25;
+
+/// The factor `1 + d_w / d_a` of each wall pair (rows: fluid particles) for the mirrored wall
+/// velocity `v_w = -(d_w / d_a) v_a`: `v_a - v_w = (1 + d_w / d_a) v_a`, so the wall term only
+/// scales the diagonal and the system stays symmetric. `d_w` is the wall particle's distance
+/// behind the mold surface, `d_a = (x_w - x_a) . n_w - d_w` the fluid particle's in front of
+/// the plane through its nearest surface point (`n_w` the outward normal), at least
+/// [`MIRROR_NEAREST`] dx. A velocity linear in the distance to the wall is then zero on the
+/// surface itself, where Adami's ghost average puts that zero about 0.2 dx behind it.
+pub fn mirror_factors(
+    wall: &PairList,
+    dx: Real,
+    to_wall: impl Fn(usize, usize) -> Vec3 + Sync,
+    (normal, distance): (&[Vec3], &[Real]),
+    out: &mut Vec<Real>,
+) {
+    out.resize(wall.room(), 1.0);
+    let nearest = MIRROR_NEAREST * dx;
+    for_each_row_mut(&wall.start, out, &|a, row: &mut [Real]| {
+        for (f, k) in row.iter_mut().zip(wall.row(a)) {
+            let w = wall.index[k] as usize;
+            let d_w = distance[w];
+            let d_a = (to_wall(a, w).dot(&normal[w]) - d_w).max(nearest);
+            *f = 1.0 + d_w / d_a;
+        }
+    });
+}
+
 /// Turns the raw kernel values of the ghost list (rows: boundary particles) into weights
 /// `W_wf / sum_f W_wf`, and writes each row's sum `sum_f W_wf` to `sums`.
 pub fn normalise_ghost(ghost: &mut PairList, sums: &mut Vec<Real>) {
@@ -461,6 +492,41 @@ mod tests {
                 assert!((xz - zx).abs() < 1e-12 * xz.abs());
             }
         }
+    }
+
+    /// The mirrored wall velocity `-(d_w / d_a) v_a` of each wall pair is, for a velocity that
+    /// grows linearly from zero on the surface (half-way between the fluid and the first wall
+    /// layer), that velocity's value at the wall particle: the wall term then holds the zero on
+    /// the surface itself.
+    #[test]
+    fn mirrored_wall_velocity_continues_a_linear_profile_through_the_surface() {
+        let s = Slab::new(6);
+        let (_, wl, _, _) = s.lists();
+        let normal = vec![Vec3::new(0.0, 0.0, -1.0); s.wall.len()];
+        let distance: Vec<Real> = s.wall.iter().map(|w| -0.5 - w.z).collect();
+        let mut factor = Vec::new();
+        mirror_factors(
+            &wl,
+            1.0,
+            |a, w| s.wall[w] - s.pos[a],
+            (&normal, &distance),
+            &mut factor,
+        );
+        let profile = |z: Real| z + 0.5;
+        let (mut pairs, mut worst) = (0, 0.0 as Real);
+        for a in 0..s.pos.len() {
+            let v_a = profile(s.pos[a].z);
+            for k in wl.row(a) {
+                let w = wl.index[k] as usize;
+                // v_a - v_w from the factor, against the profile's difference.
+                let err = factor[k] * v_a - (v_a - profile(s.wall[w].z));
+                worst = worst.max(err.abs());
+                pairs += 1;
+            }
+        }
+        println!("{pairs} wall pairs: largest departure from the linear profile {worst:.1e}");
+        assert!(pairs > 1000, "{pairs}");
+        assert!(worst < 1e-12, "{worst}");
     }
 
     /// What the step's neighbour list saves: the operator applied from the list against the

@@ -145,7 +145,12 @@ impl Method {
         };
         let no_slip =
             match (raw.walls.slip, raw.walls.no_slip) {
-                (RawSlip::NoSlip, n) => n.unwrap_or_default().into(),
+                // The implicit step's viscous solve holds the melt at the surface itself with
+                // the mirrored velocity (docs/method.md, section 20); the explicit step keeps
+                // Adami's ghost velocity.
+                (RawSlip::NoSlip, Some(n)) => n.into(),
+                (RawSlip::NoSlip, None) if solver.implicit().is_some() => NoSlip::Mirror,
+                (RawSlip::NoSlip, None) => NoSlip::Ghost,
                 (RawSlip::Free, None) => NoSlip::Free,
                 (RawSlip::Free, Some(n)) => return Err(ck.fail(
                     "walls.no_slip",
@@ -154,6 +159,14 @@ impl Method {
                      not: give one of them",
                 )),
             };
+        if no_slip == NoSlip::Mirror && solver.implicit().is_none() {
+            return Err(ck.fail(
+                "walls.no_slip",
+                "mirror",
+                "the mirrored wall velocity is the implicit step's (solver = \"implicit\"); the \
+                 explicit step's walls are \"ghost\" or \"zero\"",
+            ));
+        }
         let pressure_form = PressureForm::from(raw.momentum.pressure);
         if pressure_form == PressureForm::Consistent
             && (artificial_stress.is_some() || artificial_viscosity.is_some())

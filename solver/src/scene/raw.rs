@@ -361,12 +361,13 @@ pub struct RawMomentum {
     pub viscosity: RawViscousForm,
 }
 
-#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+/// The default depends on the solver (scene/method.rs).
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum NoSlipRaw {
-    #[default]
     Ghost,
     Zero,
+    Mirror,
 }
 
 #[derive(Debug, Deserialize, Default, Clone, Copy, PartialEq, Eq)]
@@ -382,6 +383,7 @@ impl From<NoSlipRaw> for NoSlip {
         match raw {
             NoSlipRaw::Ghost => NoSlip::Ghost,
             NoSlipRaw::Zero => NoSlip::Zero,
+            NoSlipRaw::Mirror => NoSlip::Mirror,
         }
     }
 }

@@ -10,6 +10,7 @@ use crate::krylov::{self, Space, Stop};
 use crate::math::{Real, Vec3};
 use crate::neighbors::Wrap;
 use crate::particles::kind;
+use crate::passes::boundary::NoSlip;
 use crate::passes::implicit_viscosity::{self as visc, Fluid, Operator, Walls};
 use crate::passes::neighbour_list::{Factors, PairList};
 use crate::passes::pressure_poisson::{self as ppe, role};
@@ -129,6 +130,10 @@ pub(super) struct Implicit {
     solver: ViscousSolver,
     fluid: PairList,
     wall: PairList,
+    /// Whether the walls' no-slip is the mirrored velocity ([`NoSlip::Mirror`]).
+    mirror: bool,
+    /// With mirrored walls, each wall pair's `1 + d_w / d_a` ([`visc::mirror_factors`]).
+    mirror_factor: Vec<Real>,
     /// Rows: boundary particles; their fluid neighbours with the ghost weights.
     ghost: PairList,
     ghost_sum: Vec<Real>,
@@ -181,13 +186,8 @@ pub(super) struct Implicit {
 
 impl Implicit {
     /// The state of a scene with `n` fluid particles.
-    pub fn new(
-        settings: ImplicitSettings,
-        ghost_walls: bool,
-        free_surface: bool,
-        n: usize,
-    ) -> Self {
-        let solver = if ghost_walls {
+    pub fn new(settings: ImplicitSettings, no_slip: NoSlip, free_surface: bool, n: usize) -> Self {
+        let solver = if no_slip == NoSlip::Ghost {
             ViscousSolver::BiCgStab
         } else {
             ViscousSolver::Cg
@@ -197,6 +197,8 @@ impl Implicit {
             solver,
             fluid: PairList::default(),
             wall: PairList::default(),
+            mirror: no_slip == NoSlip::Mirror,
+            mirror_factor: Vec::new(),
             ghost: PairList::default(),
             ghost_sum: Vec::new(),
             ghost_v: Vec::new(),
@@ -243,6 +245,7 @@ impl Implicit {
         self.fluid.bytes()
             + self.wall.bytes()
             + self.ghost.bytes()
+            + b(&self.mirror_factor)
             + b(&self.ghost_sum)
             + b(&self.ghost_v)
             + b(&self.cf)
@@ -414,6 +417,16 @@ impl Simulation {
             bpos,
             wall,
         );
+        if imp.mirror {
+            let (normal, distance) = (&self.boundary.normal, &self.boundary.distance);
+            visc::mirror_factors(
+                &imp.wall,
+                self.scene.geometry.dx,
+                |a, w| wrap.apply(bpos[w] - pos[a]),
+                (normal, distance),
+                &mut imp.mirror_factor,
+            );
+        }
         if ghost {
             let wsum = &self.ws.wall_wsum;
             let w_only = Factors {
@@ -490,6 +503,13 @@ impl Simulation {
             &mut imp.cf,
             &mut imp.cw,
         );
+        if imp.mirror {
+            imp.cw
+                .par_iter_mut()
+                .zip(imp.mirror_factor.par_iter())
+                .with_min_len(4096)
+                .for_each(|(c, f)| *c *= f);
+        }
         visc::rhs(dt, body_force, &fluid, &walls, lists, &mut imp.rhs);
         let ghost = imp.solver == ViscousSolver::BiCgStab;
         let op = Operator {

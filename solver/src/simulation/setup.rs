@@ -150,10 +150,9 @@ impl Simulation {
             features,
         );
         let implicit = scene.method.solver.implicit().map(|settings| {
-            let ghost = scene.method.no_slip == crate::passes::boundary::NoSlip::Ghost;
             Box::new(super::implicit::Implicit::new(
                 *settings,
-                ghost,
+                scene.method.no_slip,
                 features.free_surface,
                 fluid.len(),
             ))

@@ -1,8 +1,9 @@
 //! `cargo xtask validate implicit`: the implicit step (docs/method.md, section 20) on pipe flow.
 //!
 //! - The very viscous pipe (molds/poiseuille_viscous.json: nu = 1 m^2/s, F = 4000 m/s^2,
-//!   u_max = 1 mm/s) at R/dx = 8, 12, 16, with the ghost wall velocity (BiCGStab) and with the
-//!   zero wall velocity (CG), against the steady Hagen-Poiseuille profile.
+//!   u_max = 1 mm/s) at R/dx = 8, 12, 16, with the mirrored wall velocity (CG, the default),
+//!   Adami's ghost wall velocity (BiCGStab) and the zero wall velocity (CG), against the steady
+//!   Hagen-Poiseuille profile.
 //! - The start-up pipe flow of molds/poiseuille.json (nu = 1e-6) at R/dx = 8 and 16: the
 //!   implicit step at its own time step and at a tenth of it, beside the explicit step, against
 //!   the Szymanski series.
@@ -146,6 +147,7 @@ pub fn run_suite() -> anyhow::Result<Outcome> {
     let file = "molds/poiseuille_viscous.json";
     let mut viscous = Vec::new();
     for (no_slip, label) in [
+        ("mirror", "mirrored wall velocity, CG"),
         ("ghost", "ghost wall velocity, BiCGStab"),
         ("zero", "zero wall velocity, CG"),
     ] {
@@ -172,13 +174,13 @@ pub fn run_suite() -> anyhow::Result<Outcome> {
          dt = 0.125 h^2 / nu.\n"
     );
     table(&mut md, &viscous, nu);
-    let ghost16 = viscous
+    let mirror16 = viscous
         .iter()
-        .find(|r| r.label.starts_with("ghost") && r.res == 16);
-    if let Some(r) = ghost16 {
+        .find(|r| r.label.starts_with("mirror") && r.res == 16);
+    if let Some(r) = mirror16 {
         checks.push((
             format!(
-                "very viscous pipe, ghost walls, R/dx = 16: steady profile L_inf <= 2 % of u_max at every frame (max {:.3} %)",
+                "very viscous pipe, mirrored walls, R/dx = 16: steady profile L_inf <= 2 % of u_max at every frame (max {:.3} %)",
                 100.0 * r.max_linf()
             ),
             r.max_linf() <= 0.02 && r.frames.len() == 5,
@@ -191,20 +193,20 @@ pub fn run_suite() -> anyhow::Result<Outcome> {
             .fold(0.0, f64::max);
         checks.push((
             format!(
-                "very viscous pipe, ghost walls, R/dx = 16: the profile stays steady, L_inf within 0.1 % of u_max of the first frame's over the run (largest change {:.4} %)",
+                "very viscous pipe, mirrored walls, R/dx = 16: the profile stays steady, L_inf within 0.1 % of u_max of the first frame's over the run (largest change {:.4} %)",
                 100.0 * drift
             ),
             drift <= 1e-3,
         ));
     }
-    let ghost: Vec<&CaseRun> = viscous
+    let mirror: Vec<&CaseRun> = viscous
         .iter()
-        .filter(|r| r.label.starts_with("ghost"))
+        .filter(|r| r.label.starts_with("mirror"))
         .collect();
-    if let (Some(c), Some(f)) = (ghost.first(), ghost.last()) {
+    if let (Some(c), Some(f)) = (mirror.first(), mirror.last()) {
         checks.push((
             format!(
-                "very viscous pipe, ghost walls: L_inf falls with resolution (R/dx = {}: {:.3} %, R/dx = {}: {:.3} %)",
+                "very viscous pipe, mirrored walls: L_inf falls with resolution (R/dx = {}: {:.3} %, R/dx = {}: {:.3} %)",
                 c.res,
                 100.0 * c.max_linf(),
                 f.res,
@@ -225,9 +227,9 @@ pub fn run_suite() -> anyhow::Result<Outcome> {
     for res in [8, 12, 16] {
         cross.push(run_case(
             file,
-            "Cross, ghost wall velocity",
+            "Cross, mirrored wall velocity",
             res,
-            &implicit("ghost"),
+            &implicit("mirror"),
             umax_cross,
             &cross_ref,
         )?);
