@@ -6,7 +6,8 @@
 //!
 //! Behind the front the flow is duct flow, so the gate pressure grows as G x_front with
 //! G = 12 mu Q / (W H^3 k) = 3.43e8 Pa/m (k = 0.874 for W/H = 5). At this resolution the
-//! pressure is low: measured 0.65 G x_front at t = 0.15 s (docs/validation.md). The bounds
+//! pressure is low: measured 0.79 G x_front at t = 0.15 s, where the discrete viscous operator
+//! alone, on a lattice 4 particles across, would give 0.873 (docs/validation.md). The bounds
 //! are set from those measurements.
 
 // Casts from `Real` are no-ops in the f64 build, needed with sprue's f32 feature.
@@ -89,17 +90,18 @@ fn strip_fills_with_a_gate_pressure_growing_with_the_front() {
         summary.implicit.as_ref().unwrap().viscous_iterations_mean,
     );
     assert_eq!(outside, 0, "melt went through a wall");
-    // Measured 1.033; the density correction keeps the packing.
-    assert!((packing - 1.0).abs() < 0.05, "packing {packing}");
-    // Measured -3.1 %.
+    // Measured 1.042; the density correction keeps the packing.
+    assert!((packing - 1.0).abs() < 0.06, "packing {packing}");
+    // Measured -2.6 %.
     assert!(front_err.abs() < 0.05, "front {front_err}");
-    // Measured 0.654 at the end, and within 0.611-0.655 past 5 mm: the pressure grows with
-    // the front, low at this resolution (docs/validation.md says why).
+    // Measured 0.786 at the end, and within 0.710-0.786 past 5 mm: the pressure grows with
+    // the front, low at this resolution (docs/validation.md says why); 0.61-0.66 when the
+    // rotational update still counted the density correction's divergence as an error.
     assert!(
-        (0.55..0.75).contains(&ratio_end),
+        (0.72..0.9).contains(&ratio_end),
         "gate pressure {ratio_end}"
     );
-    assert!(hi - lo < 0.2, "ratio {lo}..{hi}");
+    assert!(hi - lo < 0.15, "ratio {lo}..{hi}");
 }
 
 /// The end of the fill: the strip at dx = 0.5 mm, 90 % full of melt at rest at the start (to
@@ -168,18 +170,19 @@ fn strip_fills_to_its_end_wall() {
     );
     assert_eq!(summary.status, "completed");
     assert!(!fill.short_shot);
-    // Measured +1.2 % (-4.8 % with Adami's ghost wall velocity).
+    // Measured +1.0 % (-4.8 % with Adami's ghost wall velocity).
     assert!(
         (t_fill / expected - 1.0).abs() < 0.03,
         "fill time {t_fill} s"
     );
-    // Measured 0.445 G x 60 mm, the largest pressure 1.03 times the gate's.
+    // Measured 0.482 G x 60 mm, the largest pressure 1.03 times the gate's.
     let ratio = p_end / (G * 0.06);
     assert!((0.2..0.6).contains(&ratio), "gate pressure {ratio}");
     assert!(last[5] < 1.5 * p_end, "largest pressure {}", last[5]);
-    // Measured 0.193 mm (0.239 mm with Adami's ghost wall velocity, 0.576 mm without the wall
-    // contact): the wall contact keeps each
-    // particle half a spacing from every wall particle, which still leaves room in the gaps
-    // between the wall particles (docs/method.md, section 20).
-    assert!(deepest < 0.3e-3, "melt {deepest} m past a wall");
+    // Measured 0.080 mm (0.193 mm when the rotational update still counted the density
+    // correction's divergence, 0.239 mm with Adami's ghost wall velocity, 0.576 mm without the
+    // wall contact): the wall contact keeps each particle half a spacing from every wall
+    // particle, which still leaves room in the gaps between the wall particles
+    // (docs/method.md, section 20).
+    assert!(deepest < 0.15e-3, "melt {deepest} m past a wall");
 }

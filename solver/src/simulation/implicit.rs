@@ -725,13 +725,18 @@ impl Simulation {
                 }
             }
         }
-        // The pressure's increment: in the rotational form less mu div v* (docs/method.md,
-        // section 20); at the surface what brings p back to zero.
+        // The pressure's increment: in the rotational form less mu (div v* - q / dt)
+        // (docs/method.md, section 20); at the surface what brings p back to zero. `q / dt` is
+        // the divergence the density correction asks of `v^{n+1}`: the projection leaves it
+        // there on purpose, and counting it as the predictor's error took mu q / dt off the
+        // pressure every step (the strip's gate pressure 0.61-0.66 G x_front at H = 4 dx,
+        // against 0.72-0.80 without).
         let rotational = imp.settings.rotational;
         let (mu, p) = (&ws.mu, &ws.p);
         let dp = &imp.dp;
         let div = &imp.div;
         let moved = &imp.scratch;
+        let wanted = &imp.q;
         let inv_dt2 = 1.0 / (dt * dt);
         imp.p_increment
             .par_iter_mut()
@@ -741,7 +746,8 @@ impl Simulation {
                 *q = if !roles {
                     dp[a] - if rotational { mu[a] * div[a] } else { 0.0 }
                 } else if role[a] == role::INTERIOR {
-                    dp[a] - moved[a] * inv_dt2 - if rotational { mu[a] * div[a] } else { 0.0 }
+                    let excess = div[a] - wanted[a] / dt;
+                    dp[a] - moved[a] * inv_dt2 - if rotational { mu[a] * excess } else { 0.0 }
                 } else {
                     -p[a]
                 };
