@@ -738,16 +738,23 @@ impl Simulation {
         let moved = &imp.scratch;
         let wanted = &imp.q;
         let inv_dt2 = 1.0 / (dt * dt);
+        // `q` is zero without a free surface: there the term is `mu div v*`.
+        let rotation = |a: usize| {
+            if rotational {
+                mu[a] * (div[a] - wanted[a] / dt)
+            } else {
+                0.0
+            }
+        };
         imp.p_increment
             .par_iter_mut()
             .enumerate()
             .with_min_len(4096)
             .for_each(|(a, q)| {
                 *q = if !roles {
-                    dp[a] - if rotational { mu[a] * div[a] } else { 0.0 }
+                    dp[a] - rotation(a)
                 } else if role[a] == role::INTERIOR {
-                    let excess = div[a] - wanted[a] / dt;
-                    dp[a] - moved[a] * inv_dt2 - if rotational { mu[a] * excess } else { 0.0 }
+                    dp[a] - moved[a] * inv_dt2 - rotation(a)
                 } else {
                     -p[a]
                 };
