@@ -6,9 +6,13 @@
 //! The increment form of the pressure solve blew up here at t = 2.5 ms (a pressure mode of the
 //! approximate projection, growing with nothing viscous to damp it); the pressure form with the
 //! density correction stopped at t = 21 ms without particle shifting and at 87 ms with it; all
-//! measured (docs/method.md, section 20). With the pressure form, no density correction and
-//! shifting, the fastest melt stays under the inflow profile's peak, 2.0 m/s (measured
-//! 1.97 m/s over the frames), and the plate fills to 99.4 %.
+//! measured (docs/method.md, section 20). With the pressure form, shifting and the density
+//! correction as a displacement, the fastest melt stays under the inflow profile's peak,
+//! 2.0 m/s, and the fill fraction follows the injected volume: 1.1 % under it at 30 ms (the
+//! last buffer layer, 0.2 % of the cavity, just released), against 2.4 % with the density
+//! correction left out, the melt drawing apart (4 % over it by 0.1 s); the
+//! whole fill is within 0.9 % of the explicit step's fill times (`cargo xtask validate implicit
+//! --case=thin_plate`).
 
 // Casts from `Real` are no-ops in the f64 build, needed with sprue's f32 feature.
 #![allow(clippy::unnecessary_cast)]
@@ -44,12 +48,19 @@ fn runny_melt_fills_the_gate_channel_and_enters_the_plate() {
         }
     })
     .unwrap_or_else(|e| panic!("{e}"));
-    let fill = summary.fill.as_ref().map_or(0.0, |f| f.fill_fraction);
+    let report = summary
+        .fill
+        .as_ref()
+        .expect("a mold scene reports its fill");
+    let fill = report.fill_fraction;
+    // The injected melt's volume at rho0 = 1000 kg/m^3, as a fraction of the cavity's.
+    let volume = report.injected_mass_kg / 1000.0 / report.cavity_volume_m3;
     println!(
-        "t = {} s, {} steps: fastest melt {fastest:.4} m/s, front at x = {:.2} mm, fill fraction {fill:.4}, {leaked} particles past the walls",
+        "t = {} s, {} steps: fastest melt {fastest:.4} m/s, front at x = {:.2} mm, fill fraction {fill:.4} against the injected volume {volume:.4} ({:+.2} %), {leaked} particles past the walls",
         summary.t_reached,
         summary.steps,
-        front * 1e3
+        front * 1e3,
+        100.0 * (fill / volume - 1.0)
     );
     assert_eq!(summary.status, "completed");
     assert!(fastest <= 2.2, "melt faster than 1.1 x the inflow's peak");
@@ -58,4 +69,8 @@ fn runny_melt_fills_the_gate_channel_and_enters_the_plate() {
     // the plate (x = 0..40 mm).
     assert!(front > 5e-3, "the front did not reach 5 mm into the plate");
     assert!((0.10..0.2).contains(&fill), "fill fraction");
+    assert!(
+        (fill / volume - 1.0).abs() < 0.018,
+        "the fill fraction departs from the injected volume by over 1.8 %: the melt draws apart or crowds"
+    );
 }

@@ -43,17 +43,23 @@ pub fn drift(
             if let Some(s) = shift.get(i) {
                 p += s;
             }
-            for a in 0..3 {
-                if period[a] > 0.0 {
-                    if p[a] < lo[a] {
-                        p[a] += period[a];
-                    } else if p[a] >= lo[a] + period[a] {
-                        p[a] -= period[a];
-                    }
-                }
-            }
-            *x = p;
+            *x = wrap(p, lo, period);
         });
+}
+
+/// `p` brought back into a periodic domain from `lo`, `period` long along each axis where it
+/// is positive.
+pub fn wrap(mut p: Vec3, lo: Vec3, period: Vec3) -> Vec3 {
+    for a in 0..3 {
+        if period[a] > 0.0 {
+            if p[a] < lo[a] {
+                p[a] += period[a];
+            } else if p[a] >= lo[a] + period[a] {
+                p[a] -= period[a];
+            }
+        }
+    }
+    p
 }
 
 /// Velocity and density predicted at the end of the step, for the rate evaluation.

@@ -175,6 +175,11 @@ pub(super) struct Implicit {
     /// The compression each particle's increment undoes this step (the source's density
     /// part), dimensionless.
     q: Vec<Real>,
+    /// The displacement the density part of the increment makes this step in a runny melt
+    /// (the pressure form), m: applied to the positions, not carried in the velocity.
+    shove: Vec<Vec3>,
+    /// Whether `shove` holds this step's displacement.
+    shoved: bool,
 
     /// The solve of the density part of the increment.
     density: krylov::Report,
@@ -230,6 +235,8 @@ impl Implicit {
             kernel_sum: Vec::new(),
             queue: Vec::new(),
             q: vec![0.0; n],
+            shove: vec![Vec3::zeros(); n],
+            shoved: false,
 
             density: krylov::Report::default(),
             scratch: vec![0.0; n],
@@ -365,6 +372,7 @@ impl Implicit {
 
         self.scratch.resize(n, 0.0);
         self.q.resize(n, 0.0);
+        self.shove.resize(n, Vec3::zeros());
     }
 }
 
@@ -667,13 +675,22 @@ impl Simulation {
         // divergence-free only as far as the discrete divergence and gradient agree, and
         // without it the particles crowd (25 % over a strip's fill at H = 4 dx) and slip
         // through the walls. Its part of the increment moves the particles but is kept out of
-        // the pressure (below). Not with the pressure form: in a runny melt the density
-        // source made the pressure swing from step to step and the thin plate blew up half
-        // full (docs/method.md, section 20).
+        // the pressure (below). In a runny melt (the pressure form) it also undoes expansion,
+        // `e = sum - 1`, where no neighbour is at the surface (nearer the surface a low sum is
+        // the kernel's truncation): there the melt otherwise drew apart by 3-5 % over a fill
+        // (docs/method.md, section 20).
         let sums = &imp.kernel_sum;
+        let fl = &imp.fluid;
+        let deep = |a: usize| {
+            whole
+                && fl
+                    .row(a)
+                    .all(|k| role[fl.index[k] as usize] != role::SURFACE)
+        };
         let compression = |a: usize| {
-            if roles && !whole && interior(a) {
-                DENSITY_RATE * (sums[a] - 1.0).max(0.0)
+            if roles && interior(a) {
+                let e = sums[a] - 1.0;
+                DENSITY_RATE * if deep(a) { e } else { e.max(0.0) }
             } else {
                 0.0
             }
@@ -830,6 +847,24 @@ impl Simulation {
                 .filter(|(a, _)| role[*a] != role::PRESCRIBED)
                 .for_each(|(_, (x, w))| *x -= w);
         }
+        // In a runny melt the density part moves the particles by `-G q / rho` (at the buffer,
+        // as the pressure, a Neumann boundary) but is kept out of `v^{n+1}`: carried in the
+        // velocity, with no viscous solve to take it out, it came back next step as a
+        // divergence the pressure undid, and the pressure swung from step to step (the thin
+        // plate blew up half full; docs/method.md, section 20).
+        imp.shoved = roles && whole;
+        if imp.shoved {
+            let moved = &imp.scratch;
+            imp.dp
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(4096)
+                .filter(|(a, _)| role[*a] == role::INTERIOR)
+                .for_each(|(a, x)| *x -= moved[a] * inv_dt2);
+            ppe::extrapolate_to_buffer(fl, role, (mass, &f.rho), moved, &mut imp.source);
+            imp.shove.fill(Vec3::zeros());
+            ppe::project(fl, 1.0, &imp.source, (&f.rho, mass), role, &mut imp.shove);
+        }
         if !roles {
             krylov::remove_mean(&mut imp.p_increment, mass, &mut partial);
         } else if self.inflow.is_some() {
@@ -887,6 +922,14 @@ impl Simulation {
             self.period,
             &mut ws.pos_new,
         );
+        if let Some(imp) = self.implicit.as_deref().filter(|imp| imp.shoved) {
+            let (lo, period) = (self.grid_lo, self.period);
+            ws.pos_new
+                .par_iter_mut()
+                .zip(imp.shove.par_iter())
+                .with_min_len(4096)
+                .for_each(|(x, s)| *x = integrate::wrap(*x + s, lo, period));
+        }
         // Melt the advection carried past a wall's surface goes back on it.
         if self.pipeline.features.walls {
             let imp = self.implicit.as_deref_mut().expect("an implicit scene");
