@@ -376,8 +376,7 @@ impl Implicit {
     }
 }
 
-/// The fraction of a particle's compression the pressure solve undoes in a step of the
-/// nominal length (the time step before it is shortened to land on a frame time).
+/// The fraction of a particle's compression the pressure solve undoes in one step.
 const DENSITY_RATE: Real = 0.1;
 /// Relative residual at which the solve of the density part stops (or the scene's tolerance,
 /// if looser): a correction of a tenth of the compression a step, it needs no more, and at
@@ -680,11 +679,6 @@ impl Simulation {
         // `e = sum - 1`, where no neighbour is at the surface (nearer the surface a low sum is
         // the kernel's truncation): there the melt otherwise drew apart by 3-5 % over a fill
         // (docs/method.md, section 20).
-        // Per step of the time step's own length: a step shortened to land on a frame time
-        // undoes its share only, so the velocity `q / dt` the correction gives does not jump
-        // there (it did by 25 % in the strip's frames, which then showed the melt faster than
-        // it moved).
-        let rate = DENSITY_RATE * (dt / self.dt).min(1.0);
         let sums = &imp.kernel_sum;
         let fl = &imp.fluid;
         let deep = |a: usize| {
@@ -696,7 +690,7 @@ impl Simulation {
         let compression = |a: usize| {
             if roles && interior(a) {
                 let e = sums[a] - 1.0;
-                rate * if deep(a) { e } else { e.max(0.0) }
+                DENSITY_RATE * if deep(a) { e } else { e.max(0.0) }
             } else {
                 0.0
             }
