@@ -275,6 +275,7 @@ impl Implicit {
             + b(&self.whole)
             + b(&self.vel_whole)
             + b(&self.div_whole)
+            + b(&self.shove)
             + b(&self.dp)
             + b(&self.p_increment)
             + b(&self.dv_prev)
