@@ -408,14 +408,11 @@ fn strip_fill(
             })
             .count();
     })?;
-    let csv = std::fs::read_to_string(dir.join("fill.csv"))?;
-    let all: Vec<[f64; 4]> = csv
-        .lines()
-        .skip(1)
-        .filter_map(|l| {
-            let c: Vec<f64> = l.split(',').filter_map(|v| v.parse().ok()).collect();
-            let x = c.get(1)? * 0.06;
-            Some([c[0], x, c[4], if x > 0.0 { c[4] / (g * x) } else { 0.0 }])
+    let all: Vec<[f64; 4]> = fill_rows(&dir)?
+        .into_iter()
+        .map(|(t, fraction, p)| {
+            let x = fraction * 0.06;
+            [t, x, p, if x > 0.0 { p / (g * x) } else { 0.0 }]
         })
         .collect();
     let mut rows = Vec::new();
@@ -502,6 +499,19 @@ fn strip_fill(
     Ok(rows)
 }
 
+/// `(t, fill fraction, gate pressure)` of every row of the `fill.csv` in `dir`.
+fn fill_rows(dir: &Path) -> anyhow::Result<Vec<(f64, f64, f64)>> {
+    let csv = std::fs::read_to_string(dir.join("fill.csv"))?;
+    Ok(csv
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let c: Vec<f64> = l.split(',').filter_map(|v| v.parse().ok()).collect();
+            Some((*c.first()?, *c.get(1)?, *c.get(4)?))
+        })
+        .collect())
+}
+
 /// The thin plate with the paper's melt (docs/cases.md, case 5) filled by the explicit step
 /// (`molds/thin_plate.json`) and by the implicit step (`molds/thin_plate_implicit.json`), one
 /// after the other: the time each takes to fill each fraction of the cavity, the gate
@@ -547,15 +557,7 @@ fn thin_plate_side_by_side(
                 started.elapsed().as_secs_f64(),
             ),
         };
-        let csv = std::fs::read_to_string(dir.join("fill.csv"))?;
-        let rows = csv
-            .lines()
-            .skip(1)
-            .filter_map(|l| {
-                let c: Vec<f64> = l.split(',').filter_map(|v| v.parse().ok()).collect();
-                Some((*c.first()?, *c.get(1)?, *c.get(4)?))
-            })
-            .collect();
+        let rows = fill_rows(&dir)?;
         println!(
             "metric implicit case=thin_plate run={label} status={status:?} fill_time={fill_time:?} steps={steps} wall_s={wall_s:.1}"
         );
