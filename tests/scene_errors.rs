@@ -288,6 +288,14 @@ fn the_implicit_step_takes_what_it_does_and_refuses_the_rest() {
     assert_mentions(&msg, &["solver.bulk_modulus", "positive number of pascals"]);
     let msg = error_with(&[r#"solver={"kind":"explicit","bulk_modulus":1e9}"#]);
     assert_mentions(&msg, &["solver", "solver.bulk_modulus"]);
+    let msg = error_with(&[r#"solver={"kind":"implicit","preconditioner":"multigrid"}"#]);
+    assert_mentions(
+        &msg,
+        &["solver", "unknown variant `multigrid`", "two_level"],
+    );
+    ok(&[r#"solver={"kind":"implicit","preconditioner":"jacobi"}"#]);
+    let msg = error_with(&[r#"solver={"kind":"explicit","preconditioner":"jacobi"}"#]);
+    assert_mentions(&msg, &["solver", "solver.preconditioner"]);
     let msg = error_with(&[r#"solver={"kind":"explicit","tolerance":1e-6}"#]);
     assert_mentions(&msg, &["solver", "explicit step solves no linear system"]);
     let msg = error_with(&["solver=implcit"]);

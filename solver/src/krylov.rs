@@ -172,10 +172,36 @@ fn precondition<T: Unknown>(dinv: &[Real], r: &[T], z: &mut [T]) {
 #[allow(clippy::too_many_arguments)]
 pub fn cg<T: Unknown>(
     space: &mut Space<T>,
-    mut apply: impl FnMut(&[T], &mut [T]),
+    apply: impl FnMut(&[T], &mut [T]),
     b: &[T],
     x: &mut [T],
     dinv: &[Real],
+    mass: &[Real],
+    stop: Stop,
+    project: impl FnMut(&mut [T], &mut Vec<Real>),
+) -> Report {
+    cg_with(
+        space,
+        apply,
+        b,
+        x,
+        |r, z| precondition(dinv, r, z),
+        mass,
+        stop,
+        project,
+    )
+}
+
+/// [`cg`] with the preconditioner `precondition(r, z)` (`z = B r`), for a `B` symmetric and
+/// positive in the mass-weighted inner product (`M B` symmetric): the two-level preconditioner
+/// of [`crate::two_level`].
+#[allow(clippy::too_many_arguments)]
+pub fn cg_with<T: Unknown>(
+    space: &mut Space<T>,
+    mut apply: impl FnMut(&[T], &mut [T]),
+    b: &[T],
+    x: &mut [T],
+    mut precondition: impl FnMut(&[T], &mut [T]),
     mass: &[Real],
     stop: Stop,
     mut project: impl FnMut(&mut [T], &mut Vec<Real>),
@@ -211,7 +237,7 @@ pub fn cg<T: Unknown>(
             converged: true,
         };
     }
-    precondition(dinv, r, z);
+    precondition(r, z);
     project(z, partial);
     p.copy_from_slice(z);
     let mut rz = wdot(mass, r, z, partial);
@@ -243,7 +269,7 @@ pub fn cg<T: Unknown>(
                 converged: true,
             };
         }
-        precondition(dinv, r, z);
+        precondition(r, z);
         project(z, partial);
         let rz_new = wdot(mass, r, z, partial);
         let beta = rz_new / rz;

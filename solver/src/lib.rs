@@ -45,6 +45,7 @@ pub mod run;
 pub mod scene;
 mod simulation;
 pub mod timestep;
+pub mod two_level;
 
 pub use error::SolverError;
 pub use scene::Scene;

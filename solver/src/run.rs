@@ -508,6 +508,8 @@ fn summarise(
                 pressure_residual_max: t.pressure_residual_max,
                 neighbour_pairs: log.fluid_pairs + log.wall_pairs,
                 density_iterations_total: t.density_iterations,
+                coarse_iterations_total: t.coarse_iterations,
+                aggregates: log.aggregates,
                 density_fallbacks: log.density_fallbacks,
                 wall_contacts: log.wall_contacts,
             }

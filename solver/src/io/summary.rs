@@ -87,6 +87,11 @@ pub struct ImplicitSummary {
     /// Iterations of the solves that keep the density correction out of the pressure (free
     /// surface), over the run.
     pub density_iterations_total: u64,
+    /// Iterations of the coarse solves of the pressure solves' two-level preconditioner, over
+    /// the run (0 with Jacobi alone).
+    pub coarse_iterations_total: u64,
+    /// Aggregates of the two-level preconditioner's coarse level in the last step.
+    pub aggregates: usize,
     /// Steps whose pressure kept the density correction (that solve did not converge).
     pub density_fallbacks: u64,
     /// Particles put back on a wall's surface after an advection, over the run.

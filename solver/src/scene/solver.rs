@@ -3,7 +3,7 @@
 //! ```json
 //! "solver": "implicit"
 //! "solver": { "kind": "implicit", "tolerance": 1e-6, "max_iterations": 2000, "rotational": true,
-//!             "bulk_modulus": 1e9 }
+//!             "bulk_modulus": 1e9, "preconditioner": "two_level" }
 //! ```
 //!
 //! Absent, or `"explicit"`: the weakly compressible leapfrog step (docs/method.md, section 17).
@@ -36,6 +36,20 @@ pub struct RawSolver {
     pub rotational: Option<bool>,
     /// The melt's bulk modulus, Pa.
     pub bulk_modulus: Option<f64>,
+    /// The pressure solves' preconditioner.
+    pub preconditioner: Option<Preconditioner>,
+}
+
+/// The preconditioner of the implicit step's pressure solves (docs/method.md, section 20).
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Preconditioner {
+    /// Jacobi (the inverse diagonal): its iterations grow with the melt's length in particles.
+    Jacobi,
+    /// Jacobi plus a coarse correction on aggregates of particles ([`crate::two_level`]), with
+    /// a free surface or an inflow; a confined scene (no Dirichlet row) keeps Jacobi.
+    #[default]
+    TwoLevel,
 }
 
 /// Which integrator.
@@ -58,6 +72,7 @@ struct RawSolverObject {
     max_iterations: Option<u32>,
     rotational: Option<bool>,
     bulk_modulus: Option<f64>,
+    preconditioner: Option<Preconditioner>,
 }
 
 impl<'de> Deserialize<'de> for RawSolver {
@@ -72,6 +87,7 @@ impl<'de> Deserialize<'de> for RawSolver {
                     max_iterations: None,
                     rotational: None,
                     bulk_modulus: None,
+                    preconditioner: None,
                 });
             }
             serde_json::Value::Object(_) => {
@@ -90,6 +106,7 @@ impl<'de> Deserialize<'de> for RawSolver {
             max_iterations: object.max_iterations,
             rotational: object.rotational,
             bulk_modulus: object.bulk_modulus,
+            preconditioner: object.preconditioner,
         })
     }
 }
@@ -136,6 +153,8 @@ pub struct ImplicitSettings {
     /// carries the compressibility `dp / (K dt^2)`, which keeps it regular when the last of the
     /// front meets the walls (a cavity filled, still fed by the gate, packs).
     pub bulk_modulus: Real,
+    /// The pressure solves' preconditioner.
+    pub preconditioner: Preconditioner,
 }
 
 fn invalid(file: &str, field: &str, value: impl std::fmt::Display, rule: &str) -> SceneError {
@@ -157,13 +176,15 @@ pub(super) fn validate(raw: Option<&RawSolver>, file: &str) -> Result<Solver, Sc
             || raw.max_iterations.is_some()
             || raw.rotational.is_some()
             || raw.bulk_modulus.is_some()
+            || raw.preconditioner.is_some()
         {
             return Err(invalid(
                 file,
                 "solver",
                 "explicit with implicit settings",
                 "the explicit step solves no linear system: remove solver.tolerance, \
-                 solver.max_iterations, solver.rotational and solver.bulk_modulus, or set \
+                 solver.max_iterations, solver.rotational, solver.bulk_modulus and \
+                 solver.preconditioner, or set \
                  solver.kind = \"implicit\"",
             ));
         }
@@ -202,6 +223,7 @@ pub(super) fn validate(raw: Option<&RawSolver>, file: &str) -> Result<Solver, Sc
         max_iterations,
         rotational: raw.rotational.unwrap_or(true),
         bulk_modulus: bulk_modulus as Real,
+        preconditioner: raw.preconditioner.unwrap_or_default(),
     }))
 }
 

@@ -15,7 +15,8 @@ use crate::passes::implicit_viscosity::{self as visc, Fluid, Operator, Walls};
 use crate::passes::neighbour_list::{Factors, PairList};
 use crate::passes::pressure_poisson::{self as ppe, role};
 use crate::passes::{wall_contact, StepContext};
-use crate::scene::ImplicitSettings;
+use crate::scene::{ImplicitSettings, Preconditioner};
+use crate::two_level::{self, TwoLevel};
 use rayon::prelude::*;
 
 /// Which Krylov method solves the viscous predictor: set by the walls' no-slip treatment.
@@ -62,6 +63,10 @@ pub struct SolveFigures {
     /// Iterations of the solves that take the density part out of the pressure (free-surface
     /// scenes), summed over the steps.
     pub density_iterations: u64,
+    /// Iterations of the coarse solves inside the pressure solves' two-level preconditioner
+    /// ([`crate::two_level`]), summed over the steps.
+    #[serde(default)]
+    pub coarse_iterations: u64,
 }
 
 impl SolveFigures {
@@ -70,8 +75,10 @@ impl SolveFigures {
         viscous: &krylov::Report,
         pressure: &krylov::Report,
         density: &krylov::Report,
+        coarse: u64,
     ) {
         self.steps += 1;
+        self.coarse_iterations += coarse;
         self.density_iterations += density.iterations as u64;
         self.viscous_iterations += viscous.iterations as u64;
         self.viscous_max = self.viscous_max.max(viscous.iterations);
@@ -112,6 +119,9 @@ pub struct SolveLog {
     pub viscous_solver: Option<ViscousSolver>,
     /// Fluid-fluid pairs of the last neighbour list.
     pub fluid_pairs: usize,
+    /// Aggregates of the last step's two-level preconditioner (0: Jacobi alone).
+    #[serde(default)]
+    pub aggregates: usize,
     /// Fluid-wall pairs of the last neighbour list.
     pub wall_pairs: usize,
     /// Steps whose pressure kept the density part of its increment (its solve did not
@@ -191,6 +201,8 @@ pub(super) struct Implicit {
     dv_new: Vec<Vec3>,
     space_v: Space<Vec3>,
     space_p: Space<Real>,
+    /// The pressure solves' coarse level (with a free surface).
+    two_level: TwoLevel,
     partial: Vec<Real>,
     viscous: krylov::Report,
     pressure: krylov::Report,
@@ -252,6 +264,7 @@ impl Implicit {
             dv_new: vec![Vec3::zeros(); n],
             space_v: Space::default(),
             space_p: Space::default(),
+            two_level: TwoLevel::default(),
             partial: Vec::new(),
             viscous: krylov::Report::default(),
             pressure: krylov::Report::default(),
@@ -296,6 +309,7 @@ impl Implicit {
             + b(&self.dv_new)
             + self.space_v.bytes()
             + self.space_p.bytes()
+            + self.two_level.bytes()
     }
 }
 
@@ -787,12 +801,28 @@ impl Simulation {
                 }
             });
         let (fl, cp) = (&imp.fluid, &imp.cp);
-        let report = krylov::cg(
+        // The coarse level of the preconditioner, with a free surface (docs/method.md, section
+        // 20): a confined scene's `-L_p` is singular on the constants, and so would `A_c` be.
+        let coarse = roles
+            && imp.settings.preconditioner == Preconditioner::TwoLevel
+            && imp.two_level.build(
+                fl,
+                (&f.pos, mass),
+                interior,
+                (cp, shift),
+                two_level::EDGE_OVER_SUPPORT * self.kernel.support(),
+            );
+        if !coarse {
+            imp.two_level.off();
+        }
+        let (two, dinv_p) = (&mut imp.two_level, &imp.dinv_p);
+        let mut precondition = |r: &[Real], z: &mut [Real]| two.precondition(dinv_p, mass, r, z);
+        let report = krylov::cg_with(
             &mut imp.space_p,
             |x, y| ppe::apply(fl, cp, shift, x, y),
             &imp.source,
             &mut imp.dp,
-            &imp.dinv_p,
+            &mut precondition,
             mass,
             stop,
             &mut remove_mean,
@@ -825,12 +855,12 @@ impl Simulation {
                     floor: q_norm,
                     max_iterations: DENSITY_MAX_ITERATIONS.min(imp.settings.max_iterations),
                 };
-                density = krylov::cg(
+                density = krylov::cg_with(
                     &mut imp.space_p,
                     |x, y| ppe::apply(fl, cp, shift, x, y),
                     &imp.q,
                     &mut imp.scratch,
-                    &imp.dinv_p,
+                    &mut precondition,
                     mass,
                     stop,
                     &mut remove_mean,
@@ -1020,8 +1050,10 @@ impl Simulation {
             .with_min_len(4096)
             .for_each(|(p, dp)| *p += dp);
         let (viscous, pressure, density) = (imp.viscous, imp.pressure, imp.density);
-        imp.log.frame.add(&viscous, &pressure, &density);
-        imp.log.total.add(&viscous, &pressure, &density);
+        let coarse = imp.two_level.take_iterations();
+        imp.log.aggregates = imp.two_level.aggregates();
+        imp.log.frame.add(&viscous, &pressure, &density, coarse);
+        imp.log.total.add(&viscous, &pressure, &density, coarse);
         let (v_max, ke) = f
             .vel
             .par_iter()
