@@ -23,6 +23,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+/// How far below the full fraction a run until filled starts to update the fill map every
+/// step (a fill fraction, of the cavity's nodes).
+const NEAR_FULL: Real = 0.01;
+
 /// How a run reports progress on stderr.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Progress {
@@ -302,7 +306,12 @@ fn run_with(
                 break 'frames;
             }
             if let Some(f) = fill.as_mut() {
-                if f.update(&sim, full_fraction, false) && until_filled {
+                // Near full, a run until filled looks every step, so that it stops at the step
+                // that fills the cavity rather than up to an interval later: the steps past it
+                // pack the melt against the last air (the strip at 4 across blew up the step
+                // after it filled, under the two-level pressure solve; docs/method.md, section 16).
+                let near_full = until_filled && f.fraction() >= full_fraction - NEAR_FULL;
+                if f.update(&sim, full_fraction, near_full) && until_filled {
                     done = f.filled_at().is_some() || f.stalled();
                 }
             }
