@@ -170,19 +170,23 @@ fn strip_fills_to_its_end_wall() {
     );
     assert_eq!(summary.status, "completed");
     assert!(!fill.short_shot);
-    // Measured +1.5 % (-4.8 % with Adami's ghost wall velocity).
+    // Measured -0.5 % (+1.5 % when the run still sampled the fill only every interval and
+    // stopped up to one later; -4.8 % with Adami's ghost wall velocity).
     assert!(
         (t_fill / expected - 1.0).abs() < 0.03,
         "fill time {t_fill} s"
     );
-    // Measured 0.844 G x 60 mm (the discrete operator alone allows 0.873), the largest
-    // pressure 1.02 times the gate's; 0.482 when the density part of the pressure increment
-    // was kept out of the pressure, and the melt at rest took the whole test to build the
-    // pressure of the flow up.
+    // Measured 0.658 G x 60 mm at the step that fills the cavity, the same with Jacobi and
+    // with the two-level preconditioner, the largest pressure 1.02 times the gate's. The melt
+    // starts at rest and builds the flow's pressure up over the test (0.09 at 25 ms, 0.28 at
+    // 51 ms); the last 5 ms, as the front closes on the end wall, take it from 0.28 to 0.66.
+    // Seven steps later, where the run stopped when it sampled the fill only every interval,
+    // it was 0.844: the melt packing against the last air. 0.482 at the later stop when the
+    // density part of the pressure increment was kept out of the pressure.
     let ratio = p_end / (G * 0.06);
-    assert!((0.78..0.92).contains(&ratio), "gate pressure {ratio}");
+    assert!((0.58..0.75).contains(&ratio), "gate pressure {ratio}");
     assert!(last[5] < 1.5 * p_end, "largest pressure {}", last[5]);
-    // Measured 0.088 mm (0.193 mm when the rotational update still counted the density
+    // Measured 0.112 mm (0.088 mm at the later stop; 0.193 mm when the rotational update still counted the density
     // correction's divergence, 0.239 mm with Adami's ghost wall velocity, 0.576 mm without the
     // wall contact): the wall contact keeps each particle half a spacing from every wall
     // particle, which still leaves room in the gaps between the wall particles
