@@ -34,6 +34,16 @@ const CASES: &[Case] = &[
         file: "molds/strip.json",
         overrides: &[r#"initial={"box":{"min":[0,-0.005,0],"max":[0.03,0.005,0.002]}}"#],
     },
+    // The same with Jacobi alone for the pressure solves, side by side with the two-level
+    // preconditioner (docs/method.md, section 20).
+    Case {
+        label: "strip (implicit, half full, Jacobi pressure), dx = 0.25 mm",
+        file: "molds/strip.json",
+        overrides: &[
+            r#"initial={"box":{"min":[0,-0.005,0],"max":[0.03,0.005,0.002]}}"#,
+            r#"solver={"kind":"implicit","preconditioner":"jacobi"}"#,
+        ],
+    },
 ];
 
 /// Steps before timing (the first steps sort the particles and settle the time step).
