@@ -26,6 +26,7 @@ tasks:
                                  --dx=0.0085 --t-end=0.4  the dam break's spacing and end time
                                  --case=martin_moyce|kleefsman|pillar  one dam-break case
                                  --case=thin_plate  the implicit suite's thin plate alone
+                                 --case=pipes  the implicit suite's very viscous pipes alone
   bench [SUITE...] [--full]      benchmarks (they measure, never assert): target/bench/report.md
                                  suites: throughput, savings, precision, mesh (default: all)
                                  --full  longer timings, R/dx up to 32

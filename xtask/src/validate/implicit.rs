@@ -127,10 +127,12 @@ fn implicit(no_slip: &str) -> Vec<String> {
     ]
 }
 
-/// The suite, or (`case = Some("thin_plate")`) its thin-plate comparison alone.
+/// The suite, or (`case = Some("thin_plate")`) its thin-plate comparison alone, or
+/// (`Some("pipes")`) its very viscous Newtonian and Cross pipes alone.
 pub fn run_suite(case: Option<&str>) -> anyhow::Result<Outcome> {
+    let pipes_only = case == Some("pipes");
     match case {
-        None => {}
+        None | Some("pipes") => {}
         Some("thin_plate") => {
             let mut md = String::from("# The implicit step beside the explicit step\n\n");
             let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
@@ -140,7 +142,7 @@ pub fn run_suite(case: Option<&str>) -> anyhow::Result<Outcome> {
             return Outcome::finish("implicit", OUT, md, checks, results);
         }
         Some(other) => {
-            anyhow::bail!("unknown case `{other}` of the implicit suite; give --case=thin_plate, or no --case for all")
+            anyhow::bail!("unknown case `{other}` of the implicit suite; give --case=thin_plate or --case=pipes, or no --case for all")
         }
     }
     let mut md = String::from("# The implicit step on pipe flow\n\n");
@@ -273,6 +275,13 @@ pub fn run_suite(case: Option<&str>) -> anyhow::Result<Outcome> {
             ),
             last <= 0.02 && r.frames.len() == 5,
         ));
+    }
+    if pipes_only {
+        let results = vec![
+            serde_json::json!({"case": "viscous_pipe", "runs": json_runs(&viscous)}),
+            serde_json::json!({"case": "viscous_cross_pipe", "runs": json_runs(&cross)}),
+        ];
+        return Outcome::finish("implicit", OUT, md, checks, results);
     }
 
     // Part 2: start-up pipe flow, implicit beside explicit.
