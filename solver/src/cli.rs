@@ -528,9 +528,10 @@ fn check(scene: &Scene) -> anyhow::Result<()> {
     if scene.method.solver.implicit().is_some() && scene.process.inflow.is_some() {
         // The full cavity is timed at rest, where the solves converge in a few iterations.
         println!(
-            "           a lower bound: while the front moves the implicit step's solves take \
-             several times the iterations of the timed steps (the strip: 30 minutes to a 23 mm \
-             front, docs/performance.md)"
+            "           a rough figure: while the front moves the implicit step's solves take \
+             more iterations than in the timed steps (the strip at 8 across: estimated 151 s, \
+             filled in 642 s; the thin plate with the paper's melt: 171 s against 135 s; \
+             docs/performance.md, section 9)"
         );
     }
     Ok(())
