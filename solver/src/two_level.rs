@@ -31,7 +31,9 @@ const NONE: u32 = u32::MAX;
 /// step.
 const SLOTS: usize = 64;
 
-/// The coarse cells' edge over the kernel's support.
+/// The coarse cells' edge over the kernel's support: the fastest of 1.25, 1.5, 1.75 and 2 on
+/// the strip's throughput benchmark (narrower cells make the coarse system larger and its
+/// one-thread solve dearer, wider ones the outer iterations more; docs/method.md, section 20).
 pub const EDGE_OVER_SUPPORT: Real = 1.5;
 
 /// The coarse solve's relative tolerance: tight, so that the preconditioner is the same
