@@ -369,7 +369,7 @@ mod tests {
     use crate::krylov::{self, Space, Stop};
     use crate::passes::neighbour_list::Factors;
     use crate::passes::pressure_poisson as ppe;
-    use crate::passes::testing::Cloud;
+    use crate::passes::testing::{lattice, Cloud};
     use crate::passes::StepContext;
 
     /// A slab of lattice particles `nx` long, 8 wide and 4 thick (h = dx = 1, support 3),
@@ -377,17 +377,7 @@ mod tests {
     /// shift; the source a smooth profile along the slab. Returns the iterations of Jacobi CG
     /// and of two-level CG, checked against Jacobi CG's solution.
     fn slab_iterations(nx: usize) -> [u32; 2] {
-        let (ny, nz) = (8, 4);
-        let pos: Vec<Vec3> = (0..nx * ny * nz)
-            .map(|i| {
-                Vec3::new(
-                    (i % nx) as Real,
-                    ((i / nx) % ny) as Real,
-                    (i / (nx * ny)) as Real,
-                )
-            })
-            .collect();
-        let cloud = Cloud::new(pos, 3.0);
+        let cloud = Cloud::new(lattice([nx, 8, 4]), 3.0);
         let ctx: StepContext<'_, _> = cloud.context(1.0);
         let m = cloud.pos.len();
         let pos = &cloud.pos;

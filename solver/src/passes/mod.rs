@@ -185,6 +185,19 @@ pub(crate) mod testing {
         }
     }
 
+    /// The points of a unit lattice `nx` by `ny` by `nz` from the origin, x fastest.
+    pub fn lattice([nx, ny, nz]: [usize; 3]) -> Vec<Vec3> {
+        (0..nx * ny * nz)
+            .map(|i| {
+                Vec3::new(
+                    (i % nx) as Real,
+                    ((i / nx) % ny) as Real,
+                    (i / (nx * ny)) as Real,
+                )
+            })
+            .collect()
+    }
+
     /// A deterministic pseudo-random vector in the unit cube [0, 1)^3.
     pub fn rnd_vec(seed: &mut u64) -> Vec3 {
         Vec3::new(rnd(seed), rnd(seed), rnd(seed))

@@ -499,7 +499,7 @@ mod tests {
     use super::*;
     use crate::math::Mat3;
     use crate::neighbors::NoWrap;
-    use crate::passes::testing::{rnd, rnd_vec, Cloud};
+    use crate::passes::testing::{lattice, rnd, rnd_vec, Cloud};
 
     /// A disordered cloud of 1500 particles with random velocity, density, mass, pressure,
     /// viscosity and extra stress.
@@ -786,16 +786,7 @@ mod tests {
         h: Real,
         vel: impl Fn(&Vec3) -> Vec3,
     ) -> (Vec<Vec3>, Vec<Vec3>) {
-        let pos: Vec<Vec3> = (0..n * n * n)
-            .map(|i| {
-                Vec3::new(
-                    (i % n) as Real,
-                    ((i / n) % n) as Real,
-                    (i / (n * n)) as Real,
-                )
-            })
-            .collect();
-        let cloud = Cloud::new(pos, 3.0 * h);
+        let cloud = Cloud::new(lattice([n; 3]), 3.0 * h);
         let m = cloud.pos.len();
         let v: Vec<Vec3> = cloud.pos.iter().map(&vel).collect();
         let (ones, zeros) = (vec![1.0; m], vec![0.0; m]);

@@ -347,21 +347,13 @@ pub fn project(
 mod tests {
     use super::*;
     use crate::passes::neighbour_list::Factors;
-    use crate::passes::testing::Cloud;
+    use crate::passes::testing::{lattice, Cloud};
     use crate::passes::StepContext;
 
     /// A lattice cube of `n^3` particles `spacing` apart (rho = 1000, m = 1000), its lists (at
     /// h = 1).
     fn cube(n: usize, spacing: Real) -> (Cloud, PairList, PairList) {
-        let pos: Vec<Vec3> = (0..n * n * n)
-            .map(|i| {
-                Vec3::new(
-                    (i % n) as Real,
-                    ((i / n) % n) as Real,
-                    (i / (n * n)) as Real,
-                ) * spacing
-            })
-            .collect();
+        let pos = lattice([n; 3]).into_iter().map(|p| p * spacing).collect();
         let cloud = Cloud::new(pos, 3.0);
         let ctx: StepContext<'_, _> = cloud.context(1.0);
         let m = cloud.pos.len();
