@@ -85,27 +85,27 @@ impl TwoLevel {
 
     /// Heap memory held, bytes.
     pub fn bytes(&self) -> usize {
-        (self.agg.capacity()
-            + self.cell.capacity()
-            + self.used.capacity()
-            + self.start.capacity()
-            + self.members.capacity()
-            + self.cols.capacity()
-            + self.lens.capacity())
-            * 4
-            + (self.vals.capacity()
-                + self.diag.capacity()
-                + self.rc.capacity()
-                + self.xc.capacity()
-                + self.pc.capacity()
-                + self.qc.capacity()
-                + self.zc.capacity())
-                * std::mem::size_of::<Real>()
-    }
-
-    /// Turns the coarse level off: [`TwoLevel::precondition`] is then Jacobi.
-    pub fn off(&mut self) {
-        self.active = false;
+        fn b<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        [
+            &self.agg,
+            &self.cell,
+            &self.used,
+            &self.start,
+            &self.members,
+            &self.cols,
+            &self.lens,
+        ]
+        .into_iter()
+        .map(b)
+        .sum::<usize>()
+            + [
+                &self.vals, &self.diag, &self.rc, &self.xc, &self.pc, &self.qc, &self.zc,
+            ]
+            .into_iter()
+            .map(b)
+            .sum::<usize>()
     }
 
     /// Groups the unknowns (`unknown(a)`) at `pos` into aggregates of cells `edge` wide (at

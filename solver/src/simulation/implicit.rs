@@ -803,17 +803,15 @@ impl Simulation {
         let (fl, cp) = (&imp.fluid, &imp.cp);
         // The coarse level of the preconditioner, with a free surface (docs/method.md, section
         // 20): a confined scene's `-L_p` is singular on the constants, and so would `A_c` be.
-        let coarse = roles
-            && imp.settings.preconditioner == Preconditioner::TwoLevel
-            && imp.two_level.build(
+        // Off (Jacobi alone) unless built, and the choice is the scene's: it holds every step.
+        if roles && imp.settings.preconditioner == Preconditioner::TwoLevel {
+            imp.two_level.build(
                 fl,
                 (&f.pos, mass),
                 interior,
                 (cp, shift),
                 two_level::EDGE_OVER_SUPPORT * self.kernel.support(),
             );
-        if !coarse {
-            imp.two_level.off();
         }
         let (two, dinv_p) = (&mut imp.two_level, &imp.dinv_p);
         let mut precondition = |r: &[Real], z: &mut [Real]| two.precondition(dinv_p, mass, r, z);
