@@ -118,7 +118,7 @@ fn very_viscous_pipe_reaches_the_poiseuille_profile_at_r_over_dx_8() {
 }
 
 /// A shear-thinning (Cross) melt, n = 0.3: the viscosity of each step is that of the velocity
-/// the step starts from (the velocity-gradient pass of the explicit step), so the steps iterate
+/// the step starts from (its shear rate with the mirrored wall velocity), so the steps iterate
 /// the viscosity to the steady profile, 4.4 times faster at the centre than the Newtonian one at
 /// nu0.
 #[test]
@@ -134,12 +134,13 @@ fn very_viscous_cross_pipe_reaches_its_steady_profile_at_r_over_dx_8() {
     );
     let (errs, steps) = pipe_of("poiseuille_viscous_cross.json", &model, "mirror", &mut None);
     assert_eq!((errs.len(), steps), (5, 48));
-    // Measured with the mirrored wall velocity: L_inf 31.7 % of u_max after 3 steps, 9.16 %
-    // after 6, 4.85 % after 13 and 4.81 % from then on (3.43 % with the ghost velocity; at
-    // R/dx = 12 and 16 the mirrored walls give 0.74 % and 1.36 %, the ghost ones 4.84 % and
-    // 0.83 %: the shear rate sees the ghost velocity at the walls, docs/method.md, section 20).
+    // Measured with the mirrored wall velocity, also in the shear rate (the particle taken at
+    // least half a spacing from the wall there): L_inf 31.1 % of u_max after 3 steps, 7.73 %
+    // after 6, 3.19 % after 13 and 3.14 % from then on (R/dx = 12 and 16: 1.80 % and 1.07 %).
+    // With the shear rate from Adami's ghost velocity at the walls it was 4.81 % (0.74 % and
+    // 1.36 %: not monotonic in the resolution; docs/method.md, section 20).
     let last = *errs.last().unwrap();
-    assert!(last < 0.05, "L_inf {last}");
+    assert!(last < 0.04, "L_inf {last}");
     assert!((errs[4] - errs[3]).abs() < 1e-3, "not steady: {errs:?}");
 }
 

@@ -166,7 +166,7 @@ fn strip_with_a_cross_melt_follows_the_cross_duct_flow() {
     assert_eq!(fill.outside, 0, "melt went through a wall");
     assert!((packing - 1.0).abs() < 0.06, "packing {packing}");
     assert!(front_err.abs() < 0.05, "front {front_err}");
-    // Measured 0.970 at the end (14.4 mm), 0.882-0.974 past 5 mm; the Newtonian melt gets
+    // Measured 0.959 at the end (14.4 mm), 0.880-0.959 past 5 mm; the Newtonian melt gets
     // 0.79 of its own G at this resolution (docs/validation.md compares the two).
     assert!(
         (0.92..1.02).contains(&ratio_end),

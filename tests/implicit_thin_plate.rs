@@ -8,9 +8,9 @@
 //! density correction stopped at t = 21 ms without particle shifting and at 87 ms with it; all
 //! measured (docs/method.md, section 20). With the pressure form, shifting and the density
 //! correction as a displacement, the fastest melt stays under the inflow profile's peak,
-//! 2.0 m/s, and the fill fraction follows the injected volume: 1.1 % under it at 30 ms (the
-//! last buffer layer, 0.2 % of the cavity, just released), against 2.4 % with the density
-//! correction left out, the melt drawing apart (4 % over it by 0.1 s); the
+//! 2.0 m/s, and the fill fraction follows the injected volume: 0.47 % under it at 30 ms (1.1 %
+//! with the density correction one-sided in the steps whose pressure share is zero), against
+//! 2.4 % with it left out, the melt drawing apart (4 % over it by 0.1 s); the
 //! whole fill is within 0.9 % of the explicit step's fill times (`cargo xtask validate implicit
 //! --case=thin_plate`).
 
@@ -19,6 +19,7 @@
 
 use sprue::particles::kind;
 use sprue::run::{run, Progress, RunOptions};
+use sprue::Simulation;
 use sprue_tests::{inside_thin_plate, scene};
 
 #[test]
@@ -73,4 +74,38 @@ fn runny_melt_fills_the_gate_channel_and_enters_the_plate() {
         (fill / volume - 1.0).abs() < 0.018,
         "the fill fraction departs from the injected volume by over 1.8 %: the melt draws apart or crowds"
     );
+}
+
+/// Which wall velocity a shear-thinning melt's shear rate takes is the scene's, decided once by
+/// its viscous number `nu0 / (U h)`: the PP melt (1,440 here) takes the viscous solve's mirrored
+/// one, summed over the step's lists after they are built; the paper's runny melt (2) the
+/// velocity-gradient pass with Adami's ghost velocity, before them, as do ghost walls; a
+/// Newtonian melt needs neither (docs/method.md, section 20).
+#[test]
+fn a_viscous_melt_takes_the_mirrored_shear_rate_and_a_runny_one_the_ghost() {
+    let pipeline = |file: &str, set: &[&str]| {
+        Simulation::new(scene(file, set))
+            .unwrap_or_else(|e| panic!("{file}: {e}"))
+            .pipeline()
+            .to_string()
+    };
+    let pp = pipeline("thin_plate_pp.json", &[]);
+    println!("PP melt: {pp}");
+    assert!(pp.contains("neighbour list > shear rate >"), "{pp}");
+    assert!(!pp.contains("velocity gradient"), "{pp}");
+    let runny = pipeline("thin_plate_implicit.json", &[]);
+    println!("paper's melt: {runny}");
+    assert!(
+        runny.contains("velocity gradient > neighbour list"),
+        "{runny}"
+    );
+    assert!(!runny.contains("shear rate"), "{runny}");
+    let ghost = pipeline("thin_plate_pp.json", &["walls.no_slip=\"ghost\""]);
+    assert!(
+        ghost.contains("velocity gradient > neighbour list"),
+        "{ghost}"
+    );
+    assert!(!ghost.contains("shear rate"), "{ghost}");
+    let newtonian = pipeline("strip.json", &["dx=5e-4"]);
+    assert!(!newtonian.contains("shear rate") && !newtonian.contains("velocity gradient"));
 }

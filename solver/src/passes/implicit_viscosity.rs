@@ -332,6 +332,22 @@ mod tests {
             )
         }
 
+        /// The mirror factors of the wall pairs `wl` against the floor, the mold surface half
+        /// a spacing below the first fluid layer (`z = -1/2`).
+        fn floor_mirror_factors(&self, wl: &PairList) -> Vec<Real> {
+            let normal = vec![Vec3::new(0.0, 0.0, -1.0); self.wall.len()];
+            let distance: Vec<Real> = self.wall.iter().map(|w| -0.5 - w.z).collect();
+            let mut factor = Vec::new();
+            mirror_factors(
+                wl,
+                1.0,
+                |a, w| self.wall[w] - self.pos[a],
+                (&normal, &distance),
+                &mut factor,
+            );
+            factor
+        }
+
         /// The lists of the implicit step over this slab.
         fn lists(&self) -> (PairList, PairList, PairList, Vec<Real>) {
             let ctx = self.context();
@@ -502,16 +518,7 @@ mod tests {
     fn mirrored_wall_velocity_continues_a_linear_profile_through_the_surface() {
         let s = Slab::new(6);
         let (_, wl, _, _) = s.lists();
-        let normal = vec![Vec3::new(0.0, 0.0, -1.0); s.wall.len()];
-        let distance: Vec<Real> = s.wall.iter().map(|w| -0.5 - w.z).collect();
-        let mut factor = Vec::new();
-        mirror_factors(
-            &wl,
-            1.0,
-            |a, w| s.wall[w] - s.pos[a],
-            (&normal, &distance),
-            &mut factor,
-        );
+        let factor = s.floor_mirror_factors(&wl);
         let profile = |z: Real| z + 0.5;
         let (mut pairs, mut worst) = (0, 0.0 as Real);
         for a in 0..s.pos.len() {
@@ -709,5 +716,140 @@ mod tests {
             (build + coef) / t_simd
         );
         assert!(worst < 1e-12, "{worst}");
+    }
+
+    /// The shear rate from the step's lists ([`velocity_gradient::from_pairs`]) is the
+    /// velocity-gradient pass's (which scans the cells), with the same wall velocities: random
+    /// fluid velocities over the slab, random ghost velocities at the walls, a Cross melt.
+    /// Equal to rounding (measured 1e-15 relative).
+    #[test]
+    fn shear_rate_from_the_lists_matches_the_cell_scan() {
+        use crate::passes::velocity_gradient::{self, ShearState};
+        let s = Slab::new(8);
+        let (fl, wl, _, _) = s.lists();
+        let (n, nw) = (s.pos.len(), s.wall.len());
+        let mut seed = 11;
+        let v_ghost: Vec<Vec3> = (0..nw).map(|_| rnd_vec(&mut seed)).collect();
+        let model = crate::material::ViscosityModel::Cross {
+            nu0: 1.0,
+            nu_inf: 0.01,
+            k: 0.5,
+            m: 0.7,
+        };
+        let volume = 1.0;
+        let (mut gdot, mut mu) = (vec![0.0; n], vec![0.0; n]);
+        velocity_gradient::from_pairs(
+            (&fl, &wl),
+            &s.vel,
+            (&s.mass, &s.rho),
+            volume,
+            |k, _| v_ghost[wl.index[k] as usize],
+            &model,
+            (&mut gdot, &mut mu),
+        );
+        let fluid = FluidView {
+            pos: &s.pos,
+            vel: &s.vel,
+            rho: &s.rho,
+            mass: &s.mass,
+            p: &[],
+            mu: &[],
+            tau: &[],
+            art: &[],
+        };
+        let wall = WallView {
+            pos: &s.wall,
+            p: &[],
+            rho: &[],
+            v_ghost: &v_ghost,
+            tau: &[],
+            volume,
+            kind: &[],
+        };
+        let (mut gdot_scan, mut mu_scan) = (vec![0.0; n], vec![0.0; n]);
+        let out = ShearState {
+            gdot: &mut gdot_scan,
+            mu: &mut mu_scan,
+            tau: &mut [],
+        };
+        velocity_gradient::compute(&s.context(), &fluid, &wall, &model, out);
+        let worst = (0..n)
+            .map(|a| {
+                let g = (gdot[a] - gdot_scan[a]).abs() / gdot_scan[a].max(1e-300);
+                g.max((mu[a] - mu_scan[a]).abs() / mu_scan[a])
+            })
+            .fold(0.0, Real::max);
+        println!("{n} particles: largest relative difference {worst:.1e}");
+        assert!(worst < 1e-12, "{worst}");
+    }
+
+    /// A simple shear `v = gamma (z + 1/2) x` that is zero on the mold surface (half-way to the
+    /// first wall layer): with the mirrored wall velocity the particles of the first two layers
+    /// see the shear rate of the layers above them; with Adami's ghost velocity
+    /// `v_w = -sum_f w_wf v_f` (the velocity-gradient pass's) the first layer sees another.
+    /// Measured, largest error over the slab's inner columns: 3.7 % in layers 3-5 (the
+    /// jittered lattice), 3.2 % and 2.4 % in the first two layers with the mirror, 5.8 % and
+    /// 2.4 % with the ghost velocity.
+    #[test]
+    fn mirrored_wall_velocity_gives_the_shear_rate_at_the_wall() {
+        use crate::passes::velocity_gradient;
+        let s = Slab::new(10);
+        let (fl, wl, gl, _) = s.lists();
+        let n = s.pos.len();
+        let gamma = 2.0;
+        let vel: Vec<Vec3> = s
+            .pos
+            .iter()
+            .map(|p| Vec3::new(gamma * (p.z + 0.5), 0.0, 0.0))
+            .collect();
+        let factor = s.floor_mirror_factors(&wl);
+        let model = crate::material::ViscosityModel::Newtonian { nu: 1.0 };
+        let ghost: Vec<Vec3> = (0..s.wall.len())
+            .map(|w| {
+                -gl.row(w)
+                    .map(|k| vel[gl.index[k] as usize] * gl.w[k])
+                    .sum::<Vec3>()
+            })
+            .collect();
+        let shear = |mirror: bool| {
+            let (mut gdot, mut mu) = (vec![0.0; n], vec![0.0; n]);
+            velocity_gradient::from_pairs(
+                (&fl, &wl),
+                &vel,
+                (&s.mass, &s.rho),
+                1.0,
+                |k, a| {
+                    if mirror {
+                        vel[a] * (1.0 - factor[k])
+                    } else {
+                        ghost[wl.index[k] as usize]
+                    }
+                },
+                &model,
+                (&mut gdot, &mut mu),
+            );
+            gdot
+        };
+        // The worst relative error of the particles in layer `layer` of the inner columns
+        // (full supports sideways), and of the layers 3-5 (full supports all round).
+        let worst = |gdot: &[Real], layers: std::ops::Range<i32>| {
+            (0..n)
+                .filter(|&a| {
+                    let p = s.pos[a];
+                    let inner = |c: Real| (3.0..=6.0).contains(&c.round());
+                    inner(p.x) && inner(p.y) && layers.contains(&(p.z.round() as i32))
+                })
+                .map(|a| (gdot[a] / gamma - 1.0).abs())
+                .fold(0.0, Real::max)
+        };
+        let (mirrored, ghosted) = (shear(true), shear(false));
+        let bulk = worst(&mirrored, 3..6);
+        let (m0, m1) = (worst(&mirrored, 0..1), worst(&mirrored, 1..2));
+        let (g0, g1) = (worst(&ghosted, 0..1), worst(&ghosted, 1..2));
+        println!(
+            "shear rate off gamma: layers 3-5 {bulk:.4}; first layer mirrored {m0:.4}, ghost \
+             {g0:.4}; second layer mirrored {m1:.4}, ghost {g1:.4}"
+        );
+        assert!(m0 < 1.5 * bulk && m1 < 1.5 * bulk, "{m0} {m1} {bulk}");
     }
 }

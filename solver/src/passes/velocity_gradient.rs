@@ -4,12 +4,17 @@
 //! particles with their no-slip ghost velocity), `d_a` its symmetric part made trace-free so that
 //! weak compressibility adds no spurious shear, `gdot = sqrt(2 d:d)`, `mu = rho nu(gdot)` and, for
 //! the stress form, `tau = 2 mu d`.
+//!
+//! The implicit step computes the same sums from its neighbour lists ([`from_pairs`]), where
+//! the wall velocity of each pair is its own: the mirrored velocity `-(d_w / d_a) v_a` that
+//! its viscous solve holds the melt with (docs/method.md, section 20).
 
 use super::{FluidView, StepContext, WallView, MIN_CHUNK};
 use crate::lanes::{gather, gather_vec, with_best_simd, Lanes, Simd};
 use crate::material::ViscosityModel;
-use crate::math::{Mat3, Real};
+use crate::math::{Mat3, Real, Vec3};
 use crate::neighbors::{for_each_neighbour_batch, Stencil, Wrap};
+use crate::passes::neighbour_list::PairList;
 use rayon::prelude::*;
 
 /// Outputs, one slot per fluid particle.
@@ -73,6 +78,38 @@ pub fn compute<W: Wrap>(
                 *ta = d * (2.0 * *mu);
             });
     }
+}
+
+/// Shear rate and viscosity (no extra stress) from the fluid and wall pair lists of the
+/// implicit step (their `grad` factors), with the wall velocity `wall_velocity(k, a)` of wall
+/// pair `k` of particle `a`: the same `L_a` as [`compute`], without scanning the cells.
+#[allow(clippy::too_many_arguments)]
+pub fn from_pairs(
+    (fluid, wall): (&PairList, &PairList),
+    vel: &[Vec3],
+    (mass, rho): (&[Real], &[Real]),
+    wall_volume: Real,
+    wall_velocity: impl Fn(usize, usize) -> Vec3 + Sync,
+    model: &ViscosityModel,
+    (gdot, mu): (&mut [Real], &mut [Real]),
+) {
+    gdot.par_iter_mut()
+        .zip(mu.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_CHUNK)
+        .for_each(|(a, (gd, mu))| {
+            let va = vel[a];
+            let mut l = Mat3::zeros();
+            for k in fluid.row(a) {
+                let b = fluid.index[k] as usize;
+                l += (vel[b] - va) * (fluid.grad[k] * (mass[b] / rho[b])).transpose();
+            }
+            for k in wall.row(a) {
+                l += (wall_velocity(k, a) - va) * (wall.grad[k] * wall_volume).transpose();
+            }
+            *gd = shear_rate(&deviatoric_strain_rate(&l));
+            *mu = rho[a] * model.nu(*gd);
+        });
 }
 
 /// `L_a = sum_b V_b (v_b - v_a) (x) grad_a W_ab` over the fluid and boundary neighbours of

@@ -14,10 +14,18 @@ use crate::passes::boundary::NoSlip;
 use crate::passes::implicit_viscosity::{self as visc, Fluid, Operator, Walls};
 use crate::passes::neighbour_list::{Factors, PairList};
 use crate::passes::pressure_poisson::{self as ppe, role};
-use crate::passes::{wall_contact, StepContext};
+use crate::passes::{velocity_gradient, wall_contact, StepContext};
 use crate::scene::{ImplicitSettings, Preconditioner};
 use crate::two_level::{self, TwoLevel};
 use rayon::prelude::*;
+
+/// The nearest a fluid particle is taken to be to the mold surface, in particle spacings, in
+/// the shear rate of a shear-thinning melt: half a spacing, where a lattice's first layer
+/// sits. The viscous solve takes particles as near as [`visc::MIRROR_NEAREST`]; in the shear
+/// rate, a particle at the front rolled that close to a wall saw a wall shear four times the
+/// first layer's, the melt thinned there to nothing, and the PP thin plate blew up at 6 %
+/// full (docs/method.md, section 20).
+pub const SHEAR_NEAREST: Real = 0.5;
 
 /// Which Krylov method solves the viscous predictor: set by the walls' no-slip treatment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -413,16 +421,35 @@ const DENSITY_RATE: Real = 0.1;
 /// end of fill flipped between the two as its front sped up at the end wall.
 const DENSITY_IN_PRESSURE_VISCOUS_NUMBER: Real = 4000.0;
 
-/// Whether the density part of the pressure increment stays in the pressure: one answer for
-/// the scene (smoothing length `h`), from its gate's speed, so that it does not change with the
-/// step ([`DENSITY_IN_PRESSURE_VISCOUS_NUMBER`]).
-pub(super) fn density_in_pressure(scene: &crate::scene::Scene, h: Real) -> bool {
+/// The scene's viscous number `nu0 / (U h)`, `U` the gate's speed: the inverse of a particle's
+/// Reynolds number, one figure for the scene (smoothing length `h`) so that what it decides
+/// does not change with the step. `None` without a gate (a body-force flow has no speed given).
+pub(super) fn viscous_number(scene: &crate::scene::Scene, h: Real) -> Option<Real> {
     let nu0 = scene.material.viscosity.nu_max();
-    scene
-        .process
-        .inflow
-        .as_ref()
-        .is_some_and(|inf| nu0 >= DENSITY_IN_PRESSURE_VISCOUS_NUMBER * inf.speed * h)
+    let inflow = scene.process.inflow.as_ref()?;
+    Some(nu0 / (inflow.speed * h))
+}
+
+/// Whether the density part of the pressure increment stays in the pressure
+/// ([`DENSITY_IN_PRESSURE_VISCOUS_NUMBER`]).
+pub(super) fn density_in_pressure(scene: &crate::scene::Scene, h: Real) -> bool {
+    viscous_number(scene, h).is_some_and(|v| v >= DENSITY_IN_PRESSURE_VISCOUS_NUMBER)
+}
+
+/// The least viscous number ([`viscous_number`]) at which a shear-thinning melt's shear rate
+/// takes the mirrored wall velocity of the viscous solve ([`Simulation::mirrored_shear`]) when
+/// the scene's walls are mirrored. Below it the shear rate takes Adami's ghost velocity: the
+/// thin plate with the paper's runny Cross melt (2) tracked the injected volume to 2.8 % with
+/// the mirrored one, 1.1 % with the ghost one. The PP melt (1,440 on the thin plate, 14,000 and
+/// 29,000 on the strip at 4 and 8 across) and the pipes (no gate) fill and converge better
+/// with the mirrored one (docs/method.md, section 20).
+const MIRRORED_SHEAR_VISCOUS_NUMBER: Real = 100.0;
+
+/// Whether a shear-thinning melt's shear rate takes the mirrored wall velocity
+/// ([`MIRRORED_SHEAR_VISCOUS_NUMBER`]); a body-force flow without a gate does.
+pub(super) fn mirrored_shear(scene: &crate::scene::Scene, h: Real) -> bool {
+    scene.method.no_slip == NoSlip::Mirror
+        && viscous_number(scene, h).is_none_or(|v| v >= MIRRORED_SHEAR_VISCOUS_NUMBER)
 }
 /// Relative residual at which the solve of the density part stops (or the scene's tolerance,
 /// if looser): a correction of a tenth of the compression a step, it needs no more, and at
@@ -516,6 +543,31 @@ impl Simulation {
         }
         imp.log.fluid_pairs = imp.fluid.len();
         imp.log.wall_pairs = imp.wall.len();
+    }
+
+    /// Shear rate and viscosity of a shear-thinning melt from the step's lists, with the
+    /// mirrored wall velocity `-(d_w / d_a) v_a` of each wall pair: the no-slip the viscous
+    /// solve holds, where Adami's ghost velocity puts the zero about 0.2 dx behind the surface.
+    /// Here the particle is taken at least [`SHEAR_NEAREST`] spacings from the surface.
+    pub(super) fn mirrored_shear(&mut self) {
+        let (f, ws) = (&self.fluid, &mut self.ws);
+        let imp = self.implicit.as_deref().expect("an implicit scene");
+        let (vel, factor, wall) = (&f.vel, &imp.mirror_factor, &imp.wall);
+        let distance = &self.boundary.distance;
+        let inv_nearest = 1.0 / (SHEAR_NEAREST * self.scene.geometry.dx);
+        velocity_gradient::from_pairs(
+            (&imp.fluid, &imp.wall),
+            vel,
+            (&f.mass, &f.rho),
+            self.boundary.volume,
+            |k, a| {
+                // `factor - 1 = d_w / d_a`, at most `d_w / (SHEAR_NEAREST dx)`.
+                let d_w = distance[wall.index[k] as usize];
+                -vel[a] * (factor[k] - 1.0).min(d_w * inv_nearest)
+            },
+            &self.scene.material.viscosity,
+            (&mut ws.gdot, &mut ws.mu),
+        );
     }
 
     /// The role of each particle in the solves: an inflow buffer particle has its velocity
@@ -724,15 +776,19 @@ impl Simulation {
         // without it the particles crowd (25 % over a strip's fill at H = 4 dx) and slip
         // through the walls. In a very viscous melt its part of the increment is pressure like
         // the rest; otherwise it moves the particles but is kept out of the pressure, and in a
-        // runny melt out of the velocity too (below). In a runny melt (the pressure form) it
-        // also undoes expansion,
-        // `e = sum - 1`, where no neighbour is at the surface (nearer the surface a low sum is
-        // the kernel's truncation): there the melt otherwise drew apart by 3-5 % over a fill
-        // (docs/method.md, section 20).
+        // runny melt out of the velocity too (below). Where it is not pressure it also undoes
+        // expansion, `e = sum - 1`, where no neighbour is at the surface (nearer the surface a
+        // low sum is the kernel's truncation): there the melt otherwise drew apart by 3-6 %
+        // over a fill (docs/method.md, section 20).
         let sums = &imp.kernel_sum;
         let fl = &imp.fluid;
+        // Two-sided wherever the density part is kept out of the pressure: in a runny melt,
+        // and in a viscous one below the threshold (the PP thin plate drew apart by 6 % one-
+        // sided and filled 5.7 % early; two-sided 2.1 %). Where it is pressure (the strip), the
+        // end of the fill at H = 4 dx put more melt past the end wall's corners.
+        let two_sided = whole || !density_in_pressure;
         let deep = |a: usize| {
-            whole
+            two_sided
                 && fl
                     .row(a)
                     .all(|k| role[fl.index[k] as usize] != role::SURFACE)

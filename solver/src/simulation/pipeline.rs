@@ -86,6 +86,10 @@ pub enum Pass {
     /// weights). Reads `pos`, the cell lists, the boundary, the wall Shepard sums; writes the
     /// lists.
     NeighbourList,
+    /// Shear rate and viscosity of a shear-thinning melt from the implicit step's neighbour
+    /// lists, with the mirrored wall velocity its viscous solve uses. Reads `vel`, `rho`, the
+    /// lists and their mirror factors; writes `gdot`, `mu`.
+    MirroredShear,
     /// Implicit step with a free surface or an inflow: the role of each particle in the
     /// solves (buffer, surface, interior). Reads the lists, `kind`, `rho`, `mass`; writes the
     /// roles.
@@ -132,6 +136,7 @@ impl Pass {
             Pass::TimeStep => "time step",
             Pass::ImplicitState { .. } => "implicit state",
             Pass::NeighbourList => "neighbour list",
+            Pass::MirroredShear => "shear rate",
             Pass::FreeSurface => "free surface",
             Pass::ViscousPredictor => "viscous predictor",
             Pass::PressureIncrement => "pressure increment",
@@ -367,11 +372,17 @@ impl Pipeline {
             passes.push(Pass::WallPressure);
         }
         // A shear-thinning melt: the viscosity of the committed velocity (lagged one step; the
-        // viscous solve itself is linear).
-        if viscosity.is_shear_dependent() {
+        // viscous solve itself is linear), with the mirrored wall velocity of a viscous melt's
+        // solve from the step's lists, or Adami's ghost velocity from the wall pass.
+        let mirrored = super::implicit::mirrored_shear(scene, kernel.h());
+        let shear = viscosity.is_shear_dependent();
+        if shear && !mirrored {
             passes.push(Pass::VelocityGradient);
         }
         passes.push(Pass::NeighbourList);
+        if shear && mirrored {
+            passes.push(Pass::MirroredShear);
+        }
         if features.free_surface {
             passes.push(Pass::FreeSurface);
         }

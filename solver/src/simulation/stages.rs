@@ -76,6 +76,7 @@ impl Simulation {
             Pass::TimeStep => self.update_dt(),
             Pass::ImplicitState { nu } => self.implicit_state(nu),
             Pass::NeighbourList => self.neighbour_list(wrap),
+            Pass::MirroredShear => self.mirrored_shear(),
             Pass::FreeSurface => self.solve_roles(wrap),
             Pass::ViscousPredictor => self.viscous_predictor(dt)?,
             Pass::PressureIncrement => self.pressure_increment(dt)?,
