@@ -28,6 +28,7 @@ tasks:
                                  --case=thin_plate  the implicit suite's thin plate alone
                                  --case=pipes  the implicit suite's very viscous pipes alone
                                  --case=strip, --case=strip_cross  its strip, Newtonian or Cross, alone
+                                 --case=strip_front  the Newtonian strip's first 16 mm at 4, 8, 16 across
   bench [SUITE...] [--full]      benchmarks (they measure, never assert): target/bench/report.md
                                  suites: throughput, savings, precision, mesh (default: all)
                                  --full  longer timings, R/dx up to 32

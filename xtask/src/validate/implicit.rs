@@ -12,7 +12,8 @@
 //! - The film-gated strip (molds/strip.json, Newtonian; molds/strip_cross.json, the PP Cross
 //!   melt) filled at 4 and 8 particles across, the gate pressure against the duct flow's
 //!   `G x_front`, `G` solved for each melt on the strip's cross-section
-//!   ([`duct_pressure_gradient`]).
+//!   ([`duct_pressure_gradient`]); for the Newtonian melt also against the front's fountain
+//!   flow ([`fountain_front`]), and its first 16 mm at 4, 8 and 16 across (`--case=strip_front`).
 //!
 //! Error measure as `validate poiseuille`: the axial velocity binned in r (bin width dx), bin
 //! means against the reference at the same particles; L_inf and L2 over the bins relative to
@@ -136,7 +137,8 @@ fn implicit(no_slip: &str) -> Vec<String> {
 
 /// The suite, or (`case = Some("thin_plate")`) its thin-plate comparison alone, or
 /// (`Some("pipes")`) its very viscous Newtonian and Cross pipes alone, or (`Some("strip")`,
-/// `Some("strip_cross")`) the strip with the Newtonian or the Cross melt alone.
+/// `Some("strip_cross")`) the strip with the Newtonian or the Cross melt alone, or
+/// (`Some("strip_front")`) the Newtonian strip's first 16 mm at up to 16 across.
 pub fn run_suite(case: Option<&str>) -> anyhow::Result<Outcome> {
     let pipes_only = case == Some("pipes");
     match case {
@@ -156,13 +158,21 @@ pub fn run_suite(case: Option<&str>) -> anyhow::Result<Outcome> {
             let file = format!("molds/{strip}.json");
             let mut rows = Vec::new();
             for dx in [5e-4, 2.5e-4] {
-                rows.push(strip_fill(&file, dx, &mut md, &mut checks)?);
+                rows.push(strip_fill(&file, dx, None, &mut md, &mut checks)?);
             }
             let results = vec![serde_json::json!({"case": strip, "rows": rows})];
             return Outcome::finish("implicit", OUT, md, checks, results);
         }
+        Some("strip_front") => {
+            let mut md = String::from("# The front's region of the film-gated strip\n\n");
+            let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
+            let mut checks = Vec::new();
+            let rows = strip_front(&mut md, &mut checks)?;
+            let results = vec![serde_json::json!({"case": "strip_front", "rows": rows})];
+            return Outcome::finish("implicit", OUT, md, checks, results);
+        }
         Some(other) => {
-            anyhow::bail!("unknown case `{other}` of the implicit suite; give --case=thin_plate, pipes, strip or strip_cross, or no --case for all")
+            anyhow::bail!("unknown case `{other}` of the implicit suite; give --case=thin_plate, pipes, strip, strip_cross or strip_front, or no --case for all")
         }
     }
     let mut md = String::from("# The implicit step on pipe flow\n\n");
@@ -382,14 +392,23 @@ pub fn run_suite(case: Option<&str>) -> anyhow::Result<Outcome> {
     let mut strip = Vec::new();
     let mut strip_cross = Vec::new();
     for dx in [5e-4, 2.5e-4] {
-        strip.push(strip_fill("molds/strip.json", dx, &mut md, &mut checks)?);
+        strip.push(strip_fill(
+            "molds/strip.json",
+            dx,
+            None,
+            &mut md,
+            &mut checks,
+        )?);
         strip_cross.push(strip_fill(
             "molds/strip_cross.json",
             dx,
+            None,
             &mut md,
             &mut checks,
         )?);
     }
+    // The Newtonian strip's front region at up to 16 across, against the fountain flow.
+    let front = strip_front(&mut md, &mut checks)?;
     // Part 4: the thin plate with the paper's melt, implicit beside explicit.
     let plate = thin_plate_side_by_side(&mut md, &mut checks)?;
     let _ = writeln!(
@@ -403,24 +422,34 @@ pub fn run_suite(case: Option<&str>) -> anyhow::Result<Outcome> {
         serde_json::json!({"case": "startup_pipe", "runs": json_runs(&startup)}),
         serde_json::json!({"case": "strip", "rows": strip}),
         serde_json::json!({"case": "strip_cross", "rows": strip_cross}),
+        serde_json::json!({"case": "strip_front", "rows": front}),
     ];
     Outcome::finish("implicit", OUT, md, checks, results)
 }
 
 /// The film-gated strip (docs/cases.md, case 9) of the scene `file` at `dx`, filled: the gate
 /// pressure of `fill.csv` against `G x_front` every 5 mm of front, and the fill time against the
-/// volume's; returns the rows `[t, x_front, p_gate, ratio]`.
+/// volume's; returns the rows `[t, x_front, p_gate, ratio, x_melt]`, `x_melt` the injected
+/// melt's volume over the section.
 ///
 /// `G` is the duct flow's, for the scene's melt: [`duct_pressure_gradient`] on the strip's
 /// 10 x 2 mm section (for a Newtonian melt, `12 mu Q / (W H^3 k)` to 1e-6).
+///
+/// With `to = Some(t)` the strip is filled to `t` only (the front's region, for resolutions
+/// too costly for a whole fill): no fill-time or growth checks then.
 fn strip_fill(
     file: &str,
     dx: f64,
+    to: Option<f64>,
     md: &mut String,
     checks: &mut Vec<(String, bool)>,
-) -> anyhow::Result<Vec<[f64; 4]>> {
+) -> anyhow::Result<Vec<[f64; 5]>> {
     let (w, h) = (0.01, 0.002);
-    let scene = Scene::load(Path::new(file), &[format!("dx={dx:e}")])?;
+    let mut overrides = vec![format!("dx={dx:e}")];
+    if let Some(t) = to {
+        overrides.extend([r#"until="t_end""#.to_string(), format!("t_end={t}")]);
+    }
+    let scene = Scene::load(Path::new(file), &overrides)?;
     let model = scene.material.viscosity;
     let rho = scene.material.rho0 as f64;
     let u = scene
@@ -439,7 +468,10 @@ fn strip_fill(
     };
     let name = scene.name.clone();
     let across = (h / dx).round();
-    let dir = PathBuf::from(OUT).join(format!("{name}_{across}"));
+    let dir = PathBuf::from(OUT).join(match to {
+        None => format!("{name}_{across}"),
+        Some(t) => format!("{name}_{across}_to_{t}"),
+    });
     let opts = RunOptions {
         out_dir: Some(dir.clone()),
         progress: Progress::Quiet,
@@ -460,17 +492,23 @@ fn strip_fill(
             })
             .count();
     })?;
-    let all: Vec<[f64; 4]> = fill_rows(&dir)?
+    // `x_melt`: the injected melt's volume over the section, the front the fountain reference
+    // is written for; the fill map's `x_front` runs ahead of it where the melt is drawn apart
+    // and behind where it is packed.
+    let all: Vec<[f64; 5]> = fill_rows(&dir)?
         .into_iter()
-        .map(|(t, fraction, p)| {
-            let x = fraction * 0.06;
-            [t, x, p, if x > 0.0 { p / (g * x) } else { 0.0 }]
+        .map(|r| {
+            let x = r.fraction * 0.06;
+            let x_melt = r.injected_kg / (rho * w * h);
+            let ratio = if x > 0.0 { r.p_gate / (g * x) } else { 0.0 };
+            [r.t, x, r.p_gate, ratio, x_melt]
         })
         .collect();
     // The physical reference of the sampled gate pressure, for a Newtonian melt: the front's
-    // fountain flow costs less than duct flow (`p_gate = G (x_front + delta H)`, delta from the
-    // Stokes solution of the front between plates, [`fountain_front`]), and the gate pressure
-    // is the mean of the melt within 2 dx of the gate face, centred 1 dx into the cavity.
+    // fountain flow costs less than duct flow (`p_gate = G (x_melt + delta H)`, delta from the
+    // Stokes solution of the front between plates, [`fountain_front`], for the front of the
+    // melt's volume), and the gate pressure is the mean of the melt within 2 dx of the gate
+    // face, centred 1 dx into the cavity.
     let fountain = match model {
         ViscosityModel::Newtonian { .. } => Some(fountain_front(96)),
         ViscosityModel::Cross { .. } => None,
@@ -487,17 +525,23 @@ fn strip_fill(
     let fill_error = fill_time.map_or(f64::NAN, |t| t / (0.06 / u) - 1.0);
     let _ = writeln!(
         md,
-        "\n## Film-gated strip ({file}), dx = {} mm ({across} across), until filled\n\n\
+        "\n## Film-gated strip ({file}), dx = {} mm ({across} across), {}\n\n\
          {melt}, U = {u} m/s over the whole 10 x 2 mm end face; duct flow behind the \
          front: p_gate = G x_front, G = {g:.4e} Pa/m from the duct's cross-section solved for \
          this melt (finite volumes on 40 and 80 cells across, extrapolated; between plates, \
-         without the side walls, {slit:.4e}); x_front = fill fraction x 60 mm. Status {}, filled at {} s ({:+.2} % against the \
-         volume's 0.6 s). {} steps in {:.0} s; {:.1} viscous and {:.1} pressure \
+         without the side walls, {slit:.4e}); x_front = fill fraction x 60 mm. Status {}{}. {} steps in {:.0} s; {:.1} viscous and {:.1} pressure \
          iterations a step on average; {outside} melt particles past the walls at the end.\n",
         dx * 1e3,
+        to.map_or("until filled".into(), |t| format!("to t = {t} s")),
         summary.status,
-        fill_time.map_or("-".into(), |t| format!("{t:.4}")),
-        100.0 * fill_error,
+        match (to, fill_time) {
+            (Some(_), _) => String::new(),
+            (None, Some(t)) => format!(
+                ", filled at {t:.4} s ({:+.2} % against the volume's 0.6 s)",
+                100.0 * fill_error
+            ),
+            (None, None) => ", not filled".into(),
+        },
         summary.steps,
         summary.wall_time_s,
         summary
@@ -513,8 +557,9 @@ fn strip_fill(
         let _ = writeln!(
             md,
             "The front's fountain flow (Stokes, between plates; `sprue::reference::fountain`): \
-             delta = {:.4}, so p = G (x_front {:+.3} mm) at the gate face and G (x_front {:+.3} \
-             mm) where the gate pressure is sampled (the melt within 2 dx of the gate face); \
+             delta = {:.4}, so p = G (x_melt {:+.3} mm) at the gate face and G (x_melt {:+.3} \
+             mm) where the gate pressure is sampled (the melt within 2 dx of the gate face), \
+             x_melt the injected melt's volume over the section; \
              the tip {:.3} H ahead of the contact point, {:.3} H ahead of the mean front; tip \
              pressure {:.3} mu U / H. The ratio to G x_front cannot reach 1 at a short melt: \
              the exact solution has {:.3} at 5 mm and {:.3} at 10 mm.\n",
@@ -530,16 +575,17 @@ fn strip_fill(
     }
     let _ = writeln!(
         md,
-        "| t (s) | x_front (mm) | p_gate (Pa) | G x_front (Pa) | ratio | with the front's fountain flow (Pa) | ratio to it |"
+        "| t (s) | x_front (mm) | x_melt (mm) | p_gate (Pa) | G x_front (Pa) | ratio | with the front's fountain flow, at x_melt (Pa) | ratio to it |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
     for r in &rows {
-        let physical = reference(r[1]);
+        let physical = reference(r[4]);
         let _ = writeln!(
             md,
-            "| {:.4} | {:.2} | {:.4e} | {:.4e} | {:.3} | {} | {} |",
+            "| {:.4} | {:.2} | {:.2} | {:.4e} | {:.4e} | {:.3} | {} | {} |",
             r[0],
             r[1] * 1e3,
+            r[4] * 1e3,
             r[2],
             g * r[1],
             r[3],
@@ -547,22 +593,24 @@ fn strip_fill(
             physical.map_or("-".into(), |p| format!("{:.3}", r[2] / p)),
         );
         println!(
-            "metric implicit case={name} across={across} t={:.4} x_front_mm={:.2} p_gate={:.4e} ratio={:.4}",
+            "metric implicit case={name} across={across} t={:.4} x_front_mm={:.2} x_melt_mm={:.2} p_gate={:.4e} ratio={:.4}{}",
             r[0],
             r[1] * 1e3,
+            r[4] * 1e3,
             r[2],
-            r[3]
+            r[3],
+            physical.map_or(String::new(), |p| format!(" physical_ratio={:.4}", r[2] / p)),
         );
     }
     let worst = rows.iter().map(|r| (r[3] - 1.0).abs()).fold(0.0, f64::max);
     let worst_physical = rows
         .iter()
-        .filter_map(|r| reference(r[1]).map(|p| (r[2] / p - 1.0).abs()))
+        .filter_map(|r| reference(r[4]).map(|p| (r[2] / p - 1.0).abs()))
         .fold(0.0, f64::max);
     // How fast the gate pressure grows with the front, by least squares over 10-55 mm: duct
     // flow behind the front gives G whatever the front's own region costs, which shifts
     // `p_gate` by a constant and the ratio by the more, the shorter the melt.
-    let grown: Vec<&[f64; 4]> = all
+    let grown: Vec<&[f64; 5]> = all
         .iter()
         .filter(|r| (0.01..=0.055).contains(&r[1]))
         .collect();
@@ -580,6 +628,13 @@ fn strip_fill(
             f64::NAN
         }
     };
+    if to.is_some() {
+        checks.push((
+            format!("{name}, {across} across: no melt through the walls ({outside} particles)"),
+            outside == 0,
+        ));
+        return Ok(rows);
+    }
     let _ = writeln!(
         md,
         "\nThe gate pressure grows with the front at {slope:.4e} Pa/m over 10-55 mm, {:.3} G (least squares over {} fill updates).",
@@ -602,7 +657,7 @@ fn strip_fill(
         if fountain.is_some() {
             checks.push((
                 format!(
-                    "{name}, {across} across: the gate pressure within 5 % of G (x_front + delta H - dx) once the front is past 5 mm (largest deviation {:.1} %; against G x_front {:.1} %)",
+                    "{name}, {across} across: the gate pressure within 5 % of G (x_melt + delta H - dx) once the front is past 5 mm (largest deviation {:.1} %; against G x_front {:.1} %)",
                     100.0 * worst_physical,
                     100.0 * worst
                 ),
@@ -632,15 +687,93 @@ fn strip_fill(
     Ok(rows)
 }
 
-/// `(t, fill fraction, gate pressure)` of every row of the `fill.csv` in `dir`.
-fn fill_rows(dir: &Path) -> anyhow::Result<Vec<(f64, f64, f64)>> {
+/// The Newtonian strip's first 16 mm at 4, 8 and 16 particles across (dx = 0.5, 0.25, 0.125
+/// mm): whether the gate pressure of the short melt converges to the physical reference, the
+/// front's fountain flow, `G (x_melt + delta H - dx)`. 16 across is 168,000 melt particles at
+/// the end, about 15 minutes on 2 cores; a whole fill there would take hours.
+fn strip_front(
+    md: &mut String,
+    checks: &mut Vec<(String, bool)>,
+) -> anyhow::Result<Vec<Vec<[f64; 5]>>> {
+    let file = "molds/strip.json";
+    let scene = Scene::load(Path::new(file), &[])?;
+    let rho = scene.material.rho0 as f64;
+    let (w, h) = (0.01, 0.002);
+    let g = rho * duct_pressure_gradient(&scene.material.viscosity, w, h, 0.1);
+    let delta = fountain_front(96).delta;
+    let mut all = Vec::new();
+    // The largest deviation from the physical reference past 5 mm and past 10 mm.
+    let mut worst = Vec::new();
+    for dx in [5e-4, 2.5e-4, 1.25e-4] {
+        let rows = strip_fill(file, dx, Some(0.16), md, checks)?;
+        let deviation = |from: f64| {
+            rows.iter()
+                .filter(|r| r[1] >= from)
+                .map(|r| (r[2] / (g * (r[4] + delta * h - dx)) - 1.0).abs())
+                .fold(0.0, f64::max)
+        };
+        worst.push(((h / dx).round(), deviation(5e-3), deviation(10e-3)));
+        all.push(rows);
+    }
+    let _ = writeln!(
+        md,
+        "\n| across H | largest deviation from the physical reference past 5 mm | past 10 mm |\n|---|---|---|"
+    );
+    for (across, past5, past10) in &worst {
+        let _ = writeln!(
+            md,
+            "| {across} | {:.1} % | {:.1} % |",
+            100.0 * past5,
+            100.0 * past10
+        );
+        println!(
+            "metric implicit case=strip_front across={across} past5={past5:.4} past10={past10:.4}"
+        );
+    }
+    let (w8, w16) = (worst[1], worst[2]);
+    checks.push((
+        format!(
+            "strip_front: the deviation from the physical reference past 10 mm falls from 8 to 16 across ({:.1} % to {:.1} %)",
+            100.0 * w8.2,
+            100.0 * w16.2
+        ),
+        w16.2 < w8.2,
+    ));
+    checks.push((
+        format!(
+            "strip_front, 16 across: the gate pressure within 5 % of G (x_melt + delta H - dx) once the front is past 10 mm ({:.1} %; past 5 mm {:.1} %)",
+            100.0 * w16.2,
+            100.0 * w16.1
+        ),
+        w16.2 <= 0.05,
+    ));
+    Ok(all)
+}
+
+/// One row of a run's `fill.csv`.
+struct FillRow {
+    t: f64,
+    /// The fill-time map's fraction of the cavity filled.
+    fraction: f64,
+    /// The melt injected so far, kg.
+    injected_kg: f64,
+    p_gate: f64,
+}
+
+/// Every row of the `fill.csv` in `dir`.
+fn fill_rows(dir: &Path) -> anyhow::Result<Vec<FillRow>> {
     let csv = std::fs::read_to_string(dir.join("fill.csv"))?;
     Ok(csv
         .lines()
         .skip(1)
         .filter_map(|l| {
             let c: Vec<f64> = l.split(',').filter_map(|v| v.parse().ok()).collect();
-            Some((*c.first()?, *c.get(1)?, *c.get(4)?))
+            Some(FillRow {
+                t: *c.first()?,
+                fraction: *c.get(1)?,
+                injected_kg: *c.get(2)?,
+                p_gate: *c.get(4)?,
+            })
         })
         .collect())
 }
@@ -655,8 +788,7 @@ fn thin_plate_side_by_side(
     checks: &mut Vec<(String, bool)>,
 ) -> anyhow::Result<Vec<[f64; 5]>> {
     struct Fill {
-        /// `(t, fill fraction, gate pressure)` of every `fill.csv` row.
-        rows: Vec<(f64, f64, f64)>,
+        rows: Vec<FillRow>,
         fill_time: Option<f64>,
         status: String,
         steps: u64,
@@ -705,8 +837,8 @@ fn thin_plate_side_by_side(
     let reach = |f: &Fill, frac: f64| {
         f.rows
             .iter()
-            .find(|r| r.1 >= frac)
-            .map_or((f64::NAN, f64::NAN), |r| (r.0, r.2))
+            .find(|r| r.fraction >= frac)
+            .map_or((f64::NAN, f64::NAN), |r| (r.t, r.p_gate))
     };
     let _ = writeln!(
         md,
