@@ -440,7 +440,7 @@ pub(super) fn density_in_pressure(scene: &crate::scene::Scene, h: Real) -> bool 
 /// takes the mirrored wall velocity of the viscous solve ([`Simulation::mirrored_shear`]) when
 /// the scene's walls are mirrored. Below it the shear rate takes Adami's ghost velocity: the
 /// thin plate with the paper's runny Cross melt (2) tracked the injected volume to 2.8 % with
-/// the mirrored one, 1.1 % with the ghost one. The PP melt (1,440 on the thin plate, 14,000 and
+/// the mirrored one at 30 ms, 0.5 % with the ghost one. The PP melt (1,440 on the thin plate, 14,000 and
 /// 29,000 on the strip at 4 and 8 across) and the pipes (no gate) fill and converge better
 /// with the mirrored one (docs/method.md, section 20).
 const MIRRORED_SHEAR_VISCOUS_NUMBER: Real = 100.0;
