@@ -706,10 +706,16 @@ fn strip_front(
     let mut worst = Vec::new();
     for dx in [5e-4, 2.5e-4, 1.25e-4] {
         let rows = strip_fill(file, dx, Some(0.16), md, checks)?;
+        // On either front: the melt's volume (`x_melt`, the front delta is written for) or the
+        // fill map's (`x_front`), whichever is further; they differ where the melt behind the
+        // front draws apart.
         let deviation = |from: f64| {
             rows.iter()
                 .filter(|r| r[1] >= from)
-                .map(|r| (r[2] / (g * (r[4] + delta * h - dx)) - 1.0).abs())
+                .map(|r| {
+                    let on = |x: f64| (r[2] / (g * (x + delta * h - dx)) - 1.0).abs();
+                    on(r[4]).max(on(r[1]))
+                })
                 .fold(0.0, f64::max)
         };
         worst.push(((h / dx).round(), deviation(5e-3), deviation(10e-3)));
@@ -717,7 +723,7 @@ fn strip_front(
     }
     let _ = writeln!(
         md,
-        "\n| across H | largest deviation from the physical reference past 5 mm | past 10 mm |\n|---|---|---|"
+        "\n| across H | largest deviation from the physical reference past 5 mm, on x_melt or x_front | past 10 mm |\n|---|---|---|"
     );
     for (across, past5, past10) in &worst {
         let _ = writeln!(
@@ -741,7 +747,7 @@ fn strip_front(
     ));
     checks.push((
         format!(
-            "strip_front, 16 across: the gate pressure within 5 % of G (x_melt + delta H - dx) once the front is past 10 mm ({:.1} %; past 5 mm {:.1} %)",
+            "strip_front, 16 across: the gate pressure within 5 % of G (x + delta H - dx), x = x_melt or x_front, once the front is past 10 mm ({:.1} %; past 5 mm {:.1} %)",
             100.0 * w16.2,
             100.0 * w16.1
         ),
