@@ -429,8 +429,10 @@ pub fn run_suite(case: Option<&str>) -> anyhow::Result<Outcome> {
 
 /// The film-gated strip (docs/cases.md, case 9) of the scene `file` at `dx`, filled: the gate
 /// pressure of `fill.csv` against `G x_front` every 5 mm of front, and the fill time against the
-/// volume's; returns the rows `[t, x_front, p_gate, ratio, x_melt]`, `x_melt` the injected
-/// melt's volume over the section.
+/// volume's; returns the rows `[t, x_front, p_gate, ratio, x_melt, physical_on_melt,
+/// physical_on_front]`, `x_melt` the injected melt's volume over the section and the last two
+/// the gate pressure's ratio to the front's fountain flow on either front (NaN for a Cross
+/// melt, which has no such reference).
 ///
 /// `G` is the duct flow's, for the scene's melt: [`duct_pressure_gradient`] on the strip's
 /// 10 x 2 mm section (for a Newtonian melt, `12 mu Q / (W H^3 k)` to 1e-6).
@@ -443,7 +445,7 @@ fn strip_fill(
     to: Option<f64>,
     md: &mut String,
     checks: &mut Vec<(String, bool)>,
-) -> anyhow::Result<Vec<[f64; 5]>> {
+) -> anyhow::Result<Vec<[f64; 7]>> {
     let (w, h) = (0.01, 0.002);
     let mut overrides = vec![format!("dx={dx:e}")];
     if let Some(t) = to {
@@ -492,20 +494,8 @@ fn strip_fill(
             })
             .count();
     })?;
-    // `x_melt`: the injected melt's volume over the section, the front the fountain reference
-    // is written for; the fill map's `x_front` runs ahead of it where the melt is drawn apart
-    // and behind where it is packed.
-    let all: Vec<[f64; 5]> = fill_rows(&dir)?
-        .into_iter()
-        .map(|r| {
-            let x = r.fraction * 0.06;
-            let x_melt = r.injected_kg / (rho * w * h);
-            let ratio = if x > 0.0 { r.p_gate / (g * x) } else { 0.0 };
-            [r.t, x, r.p_gate, ratio, x_melt]
-        })
-        .collect();
     // The physical reference of the sampled gate pressure, for a Newtonian melt: the front's
-    // fountain flow costs less than duct flow (`p_gate = G (x_melt + delta H)`, delta from the
+    // fountain flow costs less than duct flow (`p_gate = G (x + delta H)`, delta from the
     // Stokes solution of the front between plates, [`fountain_front`], for the front of the
     // melt's volume), and the gate pressure is the mean of the melt within 2 dx of the gate
     // face, centred 1 dx into the cavity.
@@ -514,6 +504,28 @@ fn strip_fill(
         ViscosityModel::Cross { .. } => None,
     };
     let reference = |x: f64| fountain.as_ref().map(|f| g * (x + f.delta * h - dx));
+    // `x_melt`: the injected melt's volume over the section, the front the fountain reference
+    // is written for; the fill map's `x_front` runs ahead of it where the melt is drawn apart
+    // and behind where it is packed. The gate pressure's ratio to the physical reference is
+    // given on both (NaN without one).
+    let all: Vec<[f64; 7]> = fill_rows(&dir)?
+        .into_iter()
+        .map(|r| {
+            let x = r.fraction * 0.06;
+            let x_melt = r.injected_kg / (rho * w * h);
+            let ratio = if x > 0.0 { r.p_gate / (g * x) } else { 0.0 };
+            let physical = |x: f64| reference(x).map_or(f64::NAN, |p| r.p_gate / p);
+            [
+                r.t,
+                x,
+                r.p_gate,
+                ratio,
+                x_melt,
+                physical(x_melt),
+                physical(x),
+            ]
+        })
+        .collect();
     let mut rows = Vec::new();
     for mm in (5..=60).step_by(5) {
         if let Some(r) = all.iter().find(|r| r[1] >= mm as f64 * 1e-3) {
@@ -575,14 +587,14 @@ fn strip_fill(
     }
     let _ = writeln!(
         md,
-        "| t (s) | x_front (mm) | x_melt (mm) | p_gate (Pa) | G x_front (Pa) | ratio | with the front's fountain flow, at x_melt (Pa) | ratio to it |"
+        "| t (s) | x_front (mm) | x_melt (mm) | p_gate (Pa) | G x_front (Pa) | ratio | with the front's fountain flow, at x_melt (Pa) | ratio to it | on x_front |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         let physical = reference(r[4]);
         let _ = writeln!(
             md,
-            "| {:.4} | {:.2} | {:.2} | {:.4e} | {:.4e} | {:.3} | {} | {} |",
+            "| {:.4} | {:.2} | {:.2} | {:.4e} | {:.4e} | {:.3} | {} | {} | {} |",
             r[0],
             r[1] * 1e3,
             r[4] * 1e3,
@@ -590,7 +602,8 @@ fn strip_fill(
             g * r[1],
             r[3],
             physical.map_or("-".into(), |p| format!("{p:.4e}")),
-            physical.map_or("-".into(), |p| format!("{:.3}", r[2] / p)),
+            physical.map_or("-".into(), |_| format!("{:.3}", r[5])),
+            physical.map_or("-".into(), |_| format!("{:.3}", r[6])),
         );
         println!(
             "metric implicit case={name} across={across} t={:.4} x_front_mm={:.2} x_melt_mm={:.2} p_gate={:.4e} ratio={:.4}{}",
@@ -599,18 +612,22 @@ fn strip_fill(
             r[4] * 1e3,
             r[2],
             r[3],
-            physical.map_or(String::new(), |p| format!(" physical_ratio={:.4}", r[2] / p)),
+            physical.map_or(String::new(), |_| format!(
+                " physical_ratio={:.4} physical_ratio_on_x_front={:.4}",
+                r[5], r[6]
+            )),
         );
     }
     let worst = rows.iter().map(|r| (r[3] - 1.0).abs()).fold(0.0, f64::max);
     let worst_physical = rows
         .iter()
-        .filter_map(|r| reference(r[4]).map(|p| (r[2] / p - 1.0).abs()))
+        .filter(|r| r[5].is_finite())
+        .map(|r| (r[5] - 1.0).abs())
         .fold(0.0, f64::max);
     // How fast the gate pressure grows with the front, by least squares over 10-55 mm: duct
     // flow behind the front gives G whatever the front's own region costs, which shifts
     // `p_gate` by a constant and the ratio by the more, the shorter the melt.
-    let grown: Vec<&[f64; 5]> = all
+    let grown: Vec<&[f64; 7]> = all
         .iter()
         .filter(|r| (0.01..=0.055).contains(&r[1]))
         .collect();
@@ -694,31 +711,22 @@ fn strip_fill(
 fn strip_front(
     md: &mut String,
     checks: &mut Vec<(String, bool)>,
-) -> anyhow::Result<Vec<Vec<[f64; 5]>>> {
-    let file = "molds/strip.json";
-    let scene = Scene::load(Path::new(file), &[])?;
-    let rho = scene.material.rho0 as f64;
-    let (w, h) = (0.01, 0.002);
-    let g = rho * duct_pressure_gradient(&scene.material.viscosity, w, h, 0.1);
-    let delta = fountain_front(96).delta;
+) -> anyhow::Result<Vec<Vec<[f64; 7]>>> {
     let mut all = Vec::new();
     // The largest deviation from the physical reference past 5 mm and past 10 mm.
     let mut worst = Vec::new();
     for dx in [5e-4, 2.5e-4, 1.25e-4] {
-        let rows = strip_fill(file, dx, Some(0.16), md, checks)?;
+        let rows = strip_fill("molds/strip.json", dx, Some(0.16), md, checks)?;
         // On either front: the melt's volume (`x_melt`, the front delta is written for) or the
         // fill map's (`x_front`), whichever is further; they differ where the melt behind the
         // front draws apart.
         let deviation = |from: f64| {
             rows.iter()
                 .filter(|r| r[1] >= from)
-                .map(|r| {
-                    let on = |x: f64| (r[2] / (g * (x + delta * h - dx)) - 1.0).abs();
-                    on(r[4]).max(on(r[1]))
-                })
+                .map(|r| (r[5] - 1.0).abs().max((r[6] - 1.0).abs()))
                 .fold(0.0, f64::max)
         };
-        worst.push(((h / dx).round(), deviation(5e-3), deviation(10e-3)));
+        worst.push(((0.002 / dx).round(), deviation(5e-3), deviation(10e-3)));
         all.push(rows);
     }
     let _ = writeln!(
