@@ -129,6 +129,8 @@ fn run_case(
     Ok(run)
 }
 
+/// Both cases at R/dx = 8, 12, 16 (and 24, 32 with `full`): the report with its bound checks
+/// and plots, and the results.
 pub fn run(full: bool) -> anyhow::Result<Outcome> {
     let mut res: Vec<u32> = vec![8, 12, 16];
     if full {
@@ -147,14 +149,43 @@ pub fn run(full: bool) -> anyhow::Result<Outcome> {
          h = dx, Adami walls with ghost velocity, quadratic EOS, kick-drift-kick leapfrog, f64.\n"
     );
     let mut checks = Vec::new();
+    let newton = newtonian(&res, &mut md, &mut checks)?;
+    let crossr = cross(&res, &mut md, &mut checks)?;
+    let _ = writeln!(md, "\n## Bound checks\n");
+    for (w, ok) in &checks {
+        let _ = writeln!(md, "- **{}** {w}", if *ok { "pass" } else { "FAIL" });
+    }
+    let _ = writeln!(
+        md,
+        "\n## Plots\n\n![Newtonian profiles](newtonian_profiles.svg)\n![Newtonian convergence](newtonian_convergence.svg)\n\
+         ![Cross profiles](cross_profiles.svg)\n![Cross convergence](cross_convergence.svg)"
+    );
+    report::write(&PathBuf::from(OUT).join("report.md"), &md)?;
+    println!("{md}");
+    let results = serde_json::json!({
+        "newtonian": json_runs(&newton),
+        "cross": json_runs(&crossr),
+    });
+    Ok(Outcome {
+        suite: "poiseuille",
+        checks,
+        results,
+    })
+}
 
-    // Case 1: Newtonian.
+/// Case 1, the Newtonian start-up flow against the Szymanski series: every variant up to
+/// R/dx = 16 and the default one at every resolution; its table, bounds and plots.
+fn newtonian(
+    res: &[u32],
+    md: &mut String,
+    checks: &mut Vec<(String, bool)>,
+) -> anyhow::Result<Vec<CaseRun>> {
     let exact = StartupPipeFlow::new(R, 1e-6, F);
     let umax = exact.u_max();
     let newton_ref = |r: f64, t: f64| exact.velocity(r, t);
     let mut newton = Vec::new();
     for v in [DEFAULT, SYMMETRIC, PAPER] {
-        for &n in &res {
+        for &n in res {
             if v.key != "default" && n > 16 {
                 continue;
             }
@@ -165,7 +196,7 @@ pub fn run(full: bool) -> anyhow::Result<Outcome> {
         md,
         "## Case 1: Newtonian start-up flow, against the Szymanski series\n"
     );
-    table(&mut md, &newton);
+    table(md, &newton);
     let at16 = newton
         .iter()
         .find(|r| r.variant.key == "default" && r.res == 16);
@@ -178,8 +209,17 @@ pub fn run(full: bool) -> anyhow::Result<Outcome> {
     checks.push(falls_with_resolution("Newtonian", &newton));
     profiles_plot(&newton, "newtonian", umax, &|r, t| exact.velocity(r, t))?;
     convergence_plot(&newton, "newtonian")?;
+    Ok(newton)
+}
 
-    // Case 2: Cross.
+/// Case 2, the Cross fluid: the default variant at every resolution and the paper's at
+/// R/dx = 8, the transient frames against a 1D radial solve and the last against the steady
+/// profile; its table, bounds and plots.
+fn cross(
+    res: &[u32],
+    md: &mut String,
+    checks: &mut Vec<(String, bool)>,
+) -> anyhow::Result<Vec<CaseRun>> {
     let cross = ViscosityModel::Cross {
         nu0: 1e-6,
         nu_inf: 1e-7,
@@ -198,7 +238,7 @@ pub fn run(full: bool) -> anyhow::Result<Outcome> {
         }
     };
     let mut crossr = Vec::new();
-    for &n in &res {
+    for &n in res {
         crossr.push(run_case(
             "molds/poiseuille_cross.json",
             DEFAULT,
@@ -225,7 +265,7 @@ pub fn run(full: bool) -> anyhow::Result<Outcome> {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    table(&mut md, &crossr);
+    table(md, &crossr);
     if let Some(r) = crossr
         .iter()
         .find(|r| r.variant.key == "default" && r.res == 16)
@@ -239,27 +279,7 @@ pub fn run(full: bool) -> anyhow::Result<Outcome> {
     checks.push(falls_with_resolution("Cross", &crossr));
     profiles_plot(&crossr, "cross", uc, &|r, t| cross_ref(r, t))?;
     convergence_plot(&crossr, "cross")?;
-
-    let _ = writeln!(md, "\n## Bound checks\n");
-    for (w, ok) in &checks {
-        let _ = writeln!(md, "- **{}** {w}", if *ok { "pass" } else { "FAIL" });
-    }
-    let _ = writeln!(
-        md,
-        "\n## Plots\n\n![Newtonian profiles](newtonian_profiles.svg)\n![Newtonian convergence](newtonian_convergence.svg)\n\
-         ![Cross profiles](cross_profiles.svg)\n![Cross convergence](cross_convergence.svg)"
-    );
-    report::write(&PathBuf::from(OUT).join("report.md"), &md)?;
-    println!("{md}");
-    let results = serde_json::json!({
-        "newtonian": json_runs(&newton),
-        "cross": json_runs(&crossr),
-    });
-    Ok(Outcome {
-        suite: "poiseuille",
-        checks,
-        results,
-    })
+    Ok(crossr)
 }
 
 /// Error table: one row per run, one column per frame time, then order and cost.
