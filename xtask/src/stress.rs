@@ -23,7 +23,7 @@
 use crate::report;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 const OUT: &str = "target/stress";
@@ -47,16 +47,39 @@ fn case(sweep: &'static str, name: String, file: &'static str, o: &[String], ene
     }
 }
 
+/// Every sweep's runs, in the report's order.
 fn cases() -> Vec<Case> {
     let mut v = Vec::new();
-    let dam = |extra: &[String]| {
-        let mut o = vec![
-            "dx=0.034".to_string(),
-            "stability.max_density_error=0.05".into(),
-        ];
-        o.extend_from_slice(extra);
-        o
-    };
+    cfl_sweep(&mut v);
+    inflow_sweep(&mut v);
+    viscosity_sweep(&mut v);
+    artificial_terms_sweep(&mut v);
+    long_runs(&mut v);
+    v
+}
+
+/// The dam break's overrides at the sweeps' spacing and density bound, then `extra`.
+fn dam(extra: &[String]) -> Vec<String> {
+    let mut o = vec![
+        "dx=0.034".to_string(),
+        "stability.max_density_error=0.05".into(),
+    ];
+    o.extend_from_slice(extra);
+    o
+}
+
+/// The drops' overrides at the sweeps' spacing and density bound, then `extra`.
+fn drop_overrides(extra: &[String]) -> Vec<String> {
+    let mut o = vec![
+        "dx=0.002".to_string(),
+        "stability.max_density_error=0.05".into(),
+    ];
+    o.extend_from_slice(extra);
+    o
+}
+
+/// The CFL factor, on the dam break.
+fn cfl_sweep(v: &mut Vec<Case>) {
     for cfl in [0.1, 0.25, 0.5, 0.75, 1.0] {
         let o = dam(&[format!("time_step.cfl={cfl}"), "t_end=0.8".into()]);
         v.push(case(
@@ -67,6 +90,10 @@ fn cases() -> Vec<Case> {
             true,
         ));
     }
+}
+
+/// The inflow speed, on the thin plate, with the sound speed at 10 U and at least 10 m/s.
+fn inflow_sweep(v: &mut Vec<Case>) {
     for u in [0.5f64, 1.0, 2.0, 5.0, 10.0] {
         let c = (10.0 * u).max(10.0);
         let t_end = 0.3 * 0.205 / u;
@@ -85,14 +112,10 @@ fn cases() -> Vec<Case> {
             false,
         ));
     }
-    let drop = |extra: &[String]| {
-        let mut o = vec![
-            "dx=0.002".to_string(),
-            "stability.max_density_error=0.05".into(),
-        ];
-        o.extend_from_slice(extra);
-        o
-    };
+}
+
+/// The viscosity, on the Newtonian drop, with and without tension at the walls.
+fn viscosity_sweep(v: &mut Vec<Case>) {
     for nu in [4e-3, 4e-4, 4e-5, 4e-6, 1e-6] {
         for (tension, sweep, suffix) in [
             (true, "viscosity (Newtonian drop, D/dx = 10, to tU/D = 2)", ""),
@@ -102,7 +125,7 @@ fn cases() -> Vec<Case> {
                 "_no_wall_tension",
             ),
         ] {
-            let o = drop(&[
+            let o = drop_overrides(&[
                 format!("fluid.viscosity.nu={nu:e}"),
                 format!("walls.tension={tension}"),
             ]);
@@ -115,6 +138,10 @@ fn cases() -> Vec<Case> {
             ));
         }
     }
+}
+
+/// Artificial stress and density diffusion each on and off, on both drops.
+fn artificial_terms_sweep(v: &mut Vec<Case>) {
     for (file, fluid) in [
         ("molds/drop.json", "newtonian"),
         ("molds/drop_cross.json", "cross"),
@@ -137,17 +164,21 @@ fn cases() -> Vec<Case> {
                     "artificial stress and density diffusion (drops, D/dx = 10)",
                     name,
                     file,
-                    &drop(&extra),
+                    &drop_overrides(&extra),
                     true,
                 ));
             }
         }
     }
+}
+
+/// The drop, the dam break and the pipe run ten times longer than their cases' end times.
+fn long_runs(v: &mut Vec<Case>) {
     v.push(case(
         "10 x the end time",
         "long_drop".into(),
         "molds/drop.json",
-        &drop(&["t_end=0.4".into(), "output.interval=0.01".into()]),
+        &drop_overrides(&["t_end=0.4".into(), "output.interval=0.01".into()]),
         true,
     ));
     v.push(case(
@@ -174,7 +205,6 @@ fn cases() -> Vec<Case> {
         ],
         false,
     ));
-    v
 }
 
 /// One row of `series.csv` as numbers.
@@ -222,14 +252,57 @@ struct Outcome {
     drift: (f64, f64, f64),
 }
 
+/// Runs `c` with the binary `bin` and classifies how it ended.
 fn run_case(bin: &Path, c: &Case) -> anyhow::Result<Outcome> {
     let dir = PathBuf::from(OUT).join(&c.name);
     let _ = std::fs::remove_dir_all(&dir);
+    let (status, secs, stderr) = run_child(bin, c, &dir)?;
+    let message = stderr
+        .lines()
+        .find(|l| l.starts_with("error:"))
+        .unwrap_or("")
+        .to_string();
+    let rows = series(&dir);
+    let d = drift(&rows);
+    let summary: Option<serde_json::Value> = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|s| serde_json::from_str(&s).ok());
+    let (class, detail) = match (status, &summary) {
+        (None, _) => ("HANG", format!("killed after {} s", LIMIT.as_secs())),
+        (Some(s), _) if s.code() == Some(101) || s.code().is_none() => {
+            ("PANIC", stderr.lines().last().unwrap_or("").to_string())
+        }
+        (Some(s), Some(sum)) if s.success() => completed(c, d, sum),
+        (Some(_), Some(sum)) if sum["status"] == "unstable" => unstable(&dir, &message),
+        (Some(_), _) => (
+            "refused",
+            message
+                .trim_start_matches("error: ")
+                .chars()
+                .take(220)
+                .collect(),
+        ),
+    };
+    Ok(Outcome {
+        class,
+        detail,
+        secs,
+        drift: d,
+    })
+}
+
+/// Runs `c` in a child process writing into `dir`, killed past the wall-clock limit: its exit
+/// status (None when killed), its wall time in s and its standard error.
+fn run_child(
+    bin: &Path,
+    c: &Case,
+    dir: &Path,
+) -> anyhow::Result<(Option<ExitStatus>, f64, String)> {
     let mut cmd = Command::new(bin);
     cmd.arg("run")
         .arg(c.file)
         .arg("--out")
-        .arg(&dir)
+        .arg(dir)
         .arg("--quiet");
     for o in &c.overrides {
         cmd.arg("--set").arg(o);
@@ -253,72 +326,48 @@ fn run_case(bin: &Path, c: &Case) -> anyhow::Result<Outcome> {
         use std::io::Read;
         let _ = e.read_to_string(&mut stderr);
     }
-    let message = stderr
-        .lines()
-        .find(|l| l.starts_with("error:"))
-        .unwrap_or("")
-        .to_string();
-    let rows = series(&dir);
-    let d = drift(&rows);
-    let summary: Option<serde_json::Value> = std::fs::read_to_string(dir.join("summary.json"))
-        .ok()
-        .and_then(|s| serde_json::from_str(&s).ok());
-    let (class, detail) = match (status, &summary) {
-        (None, _) => ("HANG", format!("killed after {} s", LIMIT.as_secs())),
-        (Some(s), _) if s.code() == Some(101) || s.code().is_none() => {
-            ("PANIC", stderr.lines().last().unwrap_or("").to_string())
-        }
-        (Some(s), Some(sum)) if s.success() => {
-            if c.energy_check && d.0 > 0.05 {
-                (
-                    "energy grows",
-                    format!(
-                        "mechanical energy rose by {:.1} % of the largest kinetic energy",
-                        100.0 * d.0
-                    ),
-                )
-            } else {
-                (
-                    "stable",
-                    format!(
-                        "{} steps to t = {:.4} s",
-                        sum["steps"],
-                        sum["t_reached"].as_f64().unwrap_or(0.0)
-                    ),
-                )
-            }
-        }
-        (Some(_), Some(sum)) if sum["status"] == "unstable" => {
-            // The promise: a clear message and the last good frame on disk.
-            let pvd = std::fs::read_to_string(dir.join("particles.pvd")).unwrap_or_default();
-            let frames = std::fs::read_dir(dir.join("frames")).map_or(0, |d| d.count());
-            let named = message.contains("particle") && message.contains(" s");
-            if !named || frames == 0 || !pvd.contains("DataSet") {
-                (
-                    "PANIC",
-                    format!("unstable without a clear message or a last frame: {message}"),
-                )
-            } else {
-                let what = message.trim_start_matches("error: ");
-                let what = what.split("; the last good state").next().unwrap_or(what);
-                ("unstable", format!("{what} (last good frame kept)"))
-            }
-        }
-        (Some(_), _) => (
-            "refused",
-            message
-                .trim_start_matches("error: ")
-                .chars()
-                .take(220)
-                .collect(),
-        ),
-    };
-    Ok(Outcome {
-        class,
-        detail,
-        secs,
-        drift: d,
-    })
+    Ok((status, secs, stderr))
+}
+
+/// A run that reached its end time: stable, or its energy grew past the bound (drift `d`,
+/// summary `sum`).
+fn completed(c: &Case, d: (f64, f64, f64), sum: &serde_json::Value) -> (&'static str, String) {
+    if c.energy_check && d.0 > 0.05 {
+        (
+            "energy grows",
+            format!(
+                "mechanical energy rose by {:.1} % of the largest kinetic energy",
+                100.0 * d.0
+            ),
+        )
+    } else {
+        (
+            "stable",
+            format!(
+                "{} steps to t = {:.4} s",
+                sum["steps"],
+                sum["t_reached"].as_f64().unwrap_or(0.0)
+            ),
+        )
+    }
+}
+
+/// A run a monitor stopped. The promise: a clear message and the last good frame on disk;
+/// without them it counts as a panic.
+fn unstable(dir: &Path, message: &str) -> (&'static str, String) {
+    let pvd = std::fs::read_to_string(dir.join("particles.pvd")).unwrap_or_default();
+    let frames = std::fs::read_dir(dir.join("frames")).map_or(0, |d| d.count());
+    let named = message.contains("particle") && message.contains(" s");
+    if !named || frames == 0 || !pvd.contains("DataSet") {
+        (
+            "PANIC",
+            format!("unstable without a clear message or a last frame: {message}"),
+        )
+    } else {
+        let what = message.trim_start_matches("error: ");
+        let what = what.split("; the last good state").next().unwrap_or(what);
+        ("unstable", format!("{what} (last good frame kept)"))
+    }
 }
 
 pub fn main(args: &[String]) -> anyhow::Result<()> {
