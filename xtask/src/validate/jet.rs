@@ -12,6 +12,7 @@
 use super::{Outcome, SideViews};
 use crate::plot::{side_views, xy, Series};
 use crate::report;
+use sprue::io::Summary;
 use sprue::particles::kind;
 use sprue::run::{run, Progress, RunOptions};
 use sprue::{Scene, Simulation};
@@ -70,14 +71,23 @@ pub fn buckling_measure(sim: &Simulation) -> f64 {
         / D
 }
 
+/// The jets, each with its label and scene.
+const JETS: [(&str, &str); 3] = [
+    ("Newtonian Re = 0.25", "molds/jet_buckling.json"),
+    ("Newtonian Re = 2", "molds/jet_buckling_re2.json"),
+    ("Cross (nu0 as Re = 0.25)", "molds/jet_buckling_cross.json"),
+];
+
+/// (time, buckling measure) per frame.
+type Samples = Vec<(f64, f64)>;
+
+/// (time, lowest melt height, mid-height nu, mid-height downward speed) per frame.
+type Column = Vec<(f64, f64, f64, f64)>;
+
+/// The three jets: the report with the Cross jet explained, the buckling bounds and results.
 pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
     let mut md = String::from("# Jet buckling (docs/cases.md, case 4)\n\n");
     let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
-    let cases = [
-        ("Newtonian Re = 0.25", "molds/jet_buckling.json"),
-        ("Newtonian Re = 2", "molds/jet_buckling_re2.json"),
-        ("Cross (nu0 as Re = 0.25)", "molds/jet_buckling_cross.json"),
-    ];
     let _ = writeln!(
         md,
         "| jet | particles | steps | wall time (s) | largest measure | onset (measure > 0.5), s | reaches the plate, s | mid-height nu, m^2/s | mid-height speed, m/s |\n|---|---|---|---|---|---|---|---|---|"
@@ -85,59 +95,17 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
     let mut series = Vec::new();
     let mut found = Vec::new();
     let mut results = Vec::new();
-    for (i, (label, file)) in cases.iter().enumerate() {
-        let scene = Scene::load(Path::new(file), &[])?;
-        let nu0 = scene.material.viscosity.nu_max() as f64;
-        let out = PathBuf::from(OUT).join(Path::new(file).file_stem().unwrap());
-        let mut samples: Vec<(f64, f64)> = Vec::new();
-        // (time, lowest melt height, mid-height nu, mid-height downward speed) per frame.
-        let mut column: Vec<(f64, f64, f64, f64)> = Vec::new();
-        let t_end = scene.time.t_end as f64;
-        let dx = scene.geometry.dx as f64;
-        let mut views = SideViews::at(&[0.2, 0.4, 0.6, 0.8, 1.0].map(|f| f * t_end));
-        let opts = RunOptions {
-            out_dir: Some(out),
-            progress: Progress::Auto,
-            ..Default::default()
-        };
-        let summary = run(scene, &opts, |sim| {
-            samples.push((sim.time() as f64, buckling_measure(sim)));
-            let (lowest, nu, w) = column_state(sim);
-            column.push((sim.time() as f64, lowest, nu, w));
-            views.offer(sim);
-        })?;
-        let stem = Path::new(file).file_stem().unwrap().to_string_lossy();
-        side_views(
-            &PathBuf::from(OUT).join(format!("side_{stem}.svg")),
-            &format!("{label}: side view along y"),
-            &views.frames,
-            (-0.04, 0.04),
-            (0.0, H),
-            dx,
-            1.5,
-        )?;
-        let largest = samples.iter().map(|s| s.1).fold(0.0, f64::max);
-        let onset = samples.iter().find(|s| s.1 > 0.5).map(|s| s.0);
-        // The jet reaches the plate when its lowest melt particle is within 2 dx of it.
-        let reached = column.iter().find(|c| c.1 < 2.0 * dx).map(|c| c.0);
-        // Mid-height viscosity and speed, averaged over the frames from 0.1 s to the end.
-        let falling: Vec<_> = column.iter().filter(|c| c.0 >= 0.1 && c.2 > 0.0).collect();
-        let k = falling.len().max(1) as f64;
-        let nu_mid = falling.iter().map(|c| c.2).sum::<f64>() / k;
-        let w_mid = falling.iter().map(|c| c.3).sum::<f64>() / k;
-        let _ = writeln!(
-            md,
-            "| {label} | {} | {} | {:.0} | {largest:.3} | {} | {} | {nu_mid:.2e} | {w_mid:.3} |",
-            summary.particles.fluid,
-            summary.steps,
-            summary.wall_time_s,
-            onset.map_or("none".into(), |t| format!("{t:.3}")),
-            reached.map_or("never".into(), |t| format!("{t:.3}")),
-        );
-        println!(
-            "metric jet case={label:?} largest={largest:.4} onset={onset:?} wall_s={:.1}",
-            summary.wall_time_s
-        );
+    for (i, (label, file)) in JETS.iter().enumerate() {
+        let (summary, samples, figures) = jet_run(label, file)?;
+        write_row(&mut md, label, &summary, &figures);
+        let JetFigures {
+            largest,
+            onset,
+            reached,
+            nu_mid,
+            w_mid,
+            ..
+        } = figures;
         results.push(serde_json::json!({"jet": label, "largest_measure": largest, "onset_s": onset, "reaches_plate_s": reached, "mid_height_nu": nu_mid, "mid_height_speed": w_mid, "samples": samples, "wall_time_s": summary.wall_time_s, "steps": summary.steps}));
         series.push(Series {
             label: label.to_string(),
@@ -145,14 +113,7 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
             markers: false,
             colour: i,
         });
-        found.push(JetFigures {
-            largest,
-            onset,
-            reached,
-            nu_mid,
-            w_mid,
-            nu0,
-        });
+        found.push(figures);
     }
     xy(
         &PathBuf::from(OUT).join("buckling.svg"),
@@ -161,7 +122,79 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
         &series,
         false,
     )?;
-    let checks = vec![
+    let checks = buckling_checks(&found);
+    let _ = writeln!(
+        md,
+        "\n![buckling](buckling.svg)\n\nSide views: ![Re 0.25](side_jet_buckling.svg) ![Re 2](side_jet_buckling_re2.svg) ![Cross](side_jet_buckling_cross.svg)\n\n{}\n\nFrames (ParaView): `{OUT}/<scene>/particles.pvd`.",
+        cross_explained(&found[0], &found[2]),
+    );
+    Outcome::finish("jet", OUT, md, checks, results)
+}
+
+/// Runs the jet of `file`, measuring every frame and drawing its side views; returns the
+/// summary, the buckling measure over time and the jet's figures.
+fn jet_run(label: &str, file: &str) -> anyhow::Result<(Summary, Samples, JetFigures)> {
+    let scene = Scene::load(Path::new(file), &[])?;
+    let nu0 = scene.material.viscosity.nu_max() as f64;
+    let out = PathBuf::from(OUT).join(Path::new(file).file_stem().unwrap());
+    let mut samples: Samples = Vec::new();
+    let mut column: Column = Vec::new();
+    let t_end = scene.time.t_end as f64;
+    let dx = scene.geometry.dx as f64;
+    let mut views = SideViews::at(&[0.2, 0.4, 0.6, 0.8, 1.0].map(|f| f * t_end));
+    let opts = RunOptions {
+        out_dir: Some(out),
+        progress: Progress::Auto,
+        ..Default::default()
+    };
+    let summary = run(scene, &opts, |sim| {
+        samples.push((sim.time() as f64, buckling_measure(sim)));
+        let (lowest, nu, w) = column_state(sim);
+        column.push((sim.time() as f64, lowest, nu, w));
+        views.offer(sim);
+    })?;
+    let stem = Path::new(file).file_stem().unwrap().to_string_lossy();
+    side_views(
+        &PathBuf::from(OUT).join(format!("side_{stem}.svg")),
+        &format!("{label}: side view along y"),
+        &views.frames,
+        (-0.04, 0.04),
+        (0.0, H),
+        dx,
+        1.5,
+    )?;
+    let figures = JetFigures::of(&samples, &column, dx, nu0);
+    Ok((summary, samples, figures))
+}
+
+/// A jet's row of the report's table and its metric line.
+fn write_row(md: &mut String, label: &str, summary: &Summary, f: &JetFigures) {
+    let JetFigures {
+        largest,
+        onset,
+        reached,
+        nu_mid,
+        w_mid,
+        ..
+    } = *f;
+    let _ = writeln!(
+        md,
+        "| {label} | {} | {} | {:.0} | {largest:.3} | {} | {} | {nu_mid:.2e} | {w_mid:.3} |",
+        summary.particles.fluid,
+        summary.steps,
+        summary.wall_time_s,
+        onset.map_or("none".into(), |t| format!("{t:.3}")),
+        reached.map_or("never".into(), |t| format!("{t:.3}")),
+    );
+    println!(
+        "metric jet case={label:?} largest={largest:.4} onset={onset:?} wall_s={:.1}",
+        summary.wall_time_s
+    );
+}
+
+/// Re = 0.25 buckles and Re = 2 does not.
+fn buckling_checks(found: &[JetFigures]) -> Vec<(String, bool)> {
+    vec![
         (
             format!(
                 "Re = 0.25 buckles (largest measure {:.3} > 0.5)",
@@ -176,16 +209,11 @@ pub fn run_suite(_full: bool) -> anyhow::Result<Outcome> {
             ),
             found[1].largest <= 0.5,
         ),
-    ];
-    let _ = writeln!(
-        md,
-        "\n![buckling](buckling.svg)\n\nSide views: ![Re 0.25](side_jet_buckling.svg) ![Re 2](side_jet_buckling_re2.svg) ![Cross](side_jet_buckling_cross.svg)\n\n{}\n\nFrames (ParaView): `{OUT}/<scene>/particles.pvd`.",
-        cross_explained(&found[0], &found[2]),
-    );
-    Outcome::finish("jet", OUT, md, checks, results)
+    ]
 }
 
 /// What a jet run gives the report.
+#[derive(Clone, Copy)]
 struct JetFigures {
     /// Largest buckling measure, over D.
     largest: f64,
@@ -199,6 +227,30 @@ struct JetFigures {
     w_mid: f64,
     /// The scene's nu0 (its largest viscosity), m^2/s.
     nu0: f64,
+}
+
+impl JetFigures {
+    /// The figures of a run's buckling measure `samples` and `column` states, at spacing `dx`
+    /// with the scene's `nu0`.
+    fn of(samples: &[(f64, f64)], column: &[(f64, f64, f64, f64)], dx: f64, nu0: f64) -> Self {
+        let largest = samples.iter().map(|s| s.1).fold(0.0, f64::max);
+        let onset = samples.iter().find(|s| s.1 > 0.5).map(|s| s.0);
+        // The jet reaches the plate when its lowest melt particle is within 2 dx of it.
+        let reached = column.iter().find(|c| c.1 < 2.0 * dx).map(|c| c.0);
+        // Mid-height viscosity and speed, averaged over the frames from 0.1 s to the end.
+        let falling: Vec<_> = column.iter().filter(|c| c.0 >= 0.1 && c.2 > 0.0).collect();
+        let k = falling.len().max(1) as f64;
+        let nu_mid = falling.iter().map(|c| c.2).sum::<f64>() / k;
+        let w_mid = falling.iter().map(|c| c.3).sum::<f64>() / k;
+        Self {
+            largest,
+            onset,
+            reached,
+            nu_mid,
+            w_mid,
+            nu0,
+        }
+    }
 }
 
 /// The Cross jet against the Newtonian nu0 jet, explained from the measured figures: shear
