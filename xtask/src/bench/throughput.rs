@@ -53,6 +53,52 @@ const WARM_UP: u64 = 5;
 /// profiling one configuration; the report then holds only what was run).
 pub fn run(full: bool, case: Option<&str>, threads: Option<usize>) -> anyhow::Result<()> {
     let steps: u64 = if full { 200 } else { 40 };
+    let mut md = head(steps);
+    let mut json = Vec::new();
+    let mut parts = Vec::new();
+    for c in CASES
+        .iter()
+        .filter(|c| case.is_none_or(|s| c.label.contains(s)))
+    {
+        let mut one_thread: Option<Timing> = None;
+        for threads in [1usize, 2]
+            .into_iter()
+            .filter(|t| threads.is_none_or(|n| n == *t))
+        {
+            let timing = time_case(c, threads, steps)?;
+            let speedup = one_thread
+                .as_ref()
+                .map_or(1.0, |o| o.ns_per_step() / timing.ns_per_step());
+            if threads == 1 {
+                one_thread = Some(timing.clone());
+            }
+            parts.push((c.label, threads, timing.parts.clone()));
+            json.push(write_row(&mut md, c, threads, &timing, speedup));
+        }
+    }
+    if parts.is_empty() {
+        let labels: Vec<&str> = CASES.iter().map(|c| c.label).collect();
+        anyhow::bail!(
+            "bench throughput: no case matches --case= / --threads=; cases: {}",
+            labels.join("; ")
+        );
+    }
+    write_parts(&mut md, &parts);
+    let _ = writeln!(
+        md,
+        "\nPeer, run side by side on this kind of machine (2 threads): DualSPHysics 5.0 CPU on its \
+         01_DamBreak at dx = 0.0085 m, 410-490 ms per step on 171,496 particles (2,390-2,860 ns \
+         per particle per step), mean dt 8.7e-5 s; see docs/performance.md for the time to \
+         solution."
+    );
+    report::write(Path::new("target/bench/throughput.md"), &md)?;
+    save_json("throughput", serde_json::json!(json))?;
+    println!("{md}");
+    Ok(())
+}
+
+/// The report's head: what is timed and how, and the table's header.
+fn head(steps: u64) -> String {
     let mut md = String::from("# Throughput\n\n");
     let _ = writeln!(md, "Provenance: `{}`\n", report::provenance());
     let _ = writeln!(
@@ -70,95 +116,79 @@ pub fn run(full: bool, case: Option<&str>, threads: Option<usize>) -> anyhow::Re
         md,
         "| case | threads | fluid | wall + dummy (with fluid near) | mean neighbours | ms per step | ns / fluid particle / step | ns / particle (all) / step | ns / neighbour | pairs / s | speed-up | memory / particle |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
-    let mut json = Vec::new();
-    let mut parts = Vec::new();
-    for c in CASES
-        .iter()
-        .filter(|c| case.is_none_or(|s| c.label.contains(s)))
-    {
-        let mut one_thread: Option<Timing> = None;
-        for threads in [1usize, 2]
-            .into_iter()
-            .filter(|t| threads.is_none_or(|n| n == *t))
-        {
-            let overrides: Vec<String> = c.overrides.iter().map(|s| s.to_string()).collect();
-            let scene = Scene::load(Path::new(c.file), &overrides)?;
-            let timing = with_threads(threads, || -> anyhow::Result<Timing> {
-                let mut sim = Simulation::new(scene)?;
-                time_steps(&mut sim, WARM_UP)?;
-                time_steps(&mut sim, steps)
-            })??;
-            let speedup = one_thread
-                .as_ref()
-                .map_or(1.0, |o| o.ns_per_step() / timing.ns_per_step());
-            if threads == 1 {
-                one_thread = Some(timing.clone());
-            }
-            let per_particle = timing.memory as f64 / (timing.fluid + timing.boundary) as f64;
-            parts.push((c.label, threads, timing.parts.clone()));
-            let _ = writeln!(
-                md,
-                "| {} | {threads} | {} | {} ({}) | {:.1} | {:.1} | {:.0} | {:.0} | {:.2} | {:.3e} | {speedup:.2} | {per_particle:.0} B |",
-                c.label,
-                timing.fluid,
-                timing.boundary,
-                timing.active_boundary,
-                timing.mean_neighbours,
-                timing.ns_per_step() * 1e-6,
-                timing.ns_per_fluid(),
-                timing.ns_per_all(),
-                timing.ns_per_neighbour(),
-                timing.pairs_per_s(),
-            );
-            println!(
-                "metric bench throughput case={:?} threads={threads} ns_per_fluid={:.0} ns_per_all={:.0} ns_per_neighbour={:.2} mean_neighbours={:.1} speedup={speedup:.2} bytes_per_particle={per_particle:.0}",
-                c.label,
-                timing.ns_per_fluid(),
-                timing.ns_per_all(),
-                timing.ns_per_neighbour(),
-                timing.mean_neighbours
-            );
-            json.push(serde_json::json!({
-                "case": c.label, "threads": threads, "steps": timing.steps, "fluid": timing.fluid,
-                "boundary": timing.boundary, "active_boundary": timing.active_boundary,
-                "mean_neighbours": timing.mean_neighbours, "ns_per_step": timing.ns_per_step(),
-                "mean_ns_per_step": timing.mean_ns_per_step(),
-                "ns_per_fluid_particle_step": timing.ns_per_fluid(),
-                "ns_per_particle_step_all": timing.ns_per_all(),
-                "ns_per_neighbour": timing.ns_per_neighbour(), "pairs_per_s": timing.pairs_per_s(),
-                "speedup": speedup, "bytes_per_particle": per_particle,
-                "parts": timing.parts.iter().map(|p| serde_json::json!({"part": p.0, "share": p.1})).collect::<Vec<_>>(),
-            }));
-        }
-    }
-    if parts.is_empty() {
-        let labels: Vec<&str> = CASES.iter().map(|c| c.label).collect();
-        anyhow::bail!(
-            "bench throughput: no case matches --case= / --threads=; cases: {}",
-            labels.join("; ")
-        );
-    }
+    md
+}
+
+/// Times `steps` steps of the case `c` on `threads` threads, after the warm-up.
+fn time_case(c: &Case, threads: usize, steps: u64) -> anyhow::Result<Timing> {
+    let overrides: Vec<String> = c.overrides.iter().map(|s| s.to_string()).collect();
+    let scene = Scene::load(Path::new(c.file), &overrides)?;
+    with_threads(threads, || -> anyhow::Result<Timing> {
+        let mut sim = Simulation::new(scene)?;
+        time_steps(&mut sim, WARM_UP)?;
+        time_steps(&mut sim, steps)
+    })?
+}
+
+/// One timing's table row and metric line; returns its figures for the JSON.
+fn write_row(
+    md: &mut String,
+    c: &Case,
+    threads: usize,
+    timing: &Timing,
+    speedup: f64,
+) -> serde_json::Value {
+    let per_particle = timing.memory as f64 / (timing.fluid + timing.boundary) as f64;
+    let _ = writeln!(
+        md,
+        "| {} | {threads} | {} | {} ({}) | {:.1} | {:.1} | {:.0} | {:.0} | {:.2} | {:.3e} | {speedup:.2} | {per_particle:.0} B |",
+        c.label,
+        timing.fluid,
+        timing.boundary,
+        timing.active_boundary,
+        timing.mean_neighbours,
+        timing.ns_per_step() * 1e-6,
+        timing.ns_per_fluid(),
+        timing.ns_per_all(),
+        timing.ns_per_neighbour(),
+        timing.pairs_per_s(),
+    );
+    println!(
+        "metric bench throughput case={:?} threads={threads} ns_per_fluid={:.0} ns_per_all={:.0} ns_per_neighbour={:.2} mean_neighbours={:.1} speedup={speedup:.2} bytes_per_particle={per_particle:.0}",
+        c.label,
+        timing.ns_per_fluid(),
+        timing.ns_per_all(),
+        timing.ns_per_neighbour(),
+        timing.mean_neighbours
+    );
+    serde_json::json!({
+        "case": c.label, "threads": threads, "steps": timing.steps, "fluid": timing.fluid,
+        "boundary": timing.boundary, "active_boundary": timing.active_boundary,
+        "mean_neighbours": timing.mean_neighbours, "ns_per_step": timing.ns_per_step(),
+        "mean_ns_per_step": timing.mean_ns_per_step(),
+        "ns_per_fluid_particle_step": timing.ns_per_fluid(),
+        "ns_per_particle_step_all": timing.ns_per_all(),
+        "ns_per_neighbour": timing.ns_per_neighbour(), "pairs_per_s": timing.pairs_per_s(),
+        "speedup": speedup, "bytes_per_particle": per_particle,
+        "parts": timing.parts.iter().map(|p| serde_json::json!({"part": p.0, "share": p.1})).collect::<Vec<_>>(),
+    })
+}
+
+/// A timing's case, thread count and each pass's share of its step time.
+type CaseParts = (&'static str, usize, Vec<(&'static str, f64)>);
+
+/// Where each timing's step time goes: the share of each pass.
+fn write_parts(md: &mut String, parts: &[CaseParts]) {
     let _ = writeln!(
         md,
         "\nWhere the step's time goes (share of the step time):\n"
     );
     let _ = writeln!(md, "| case | threads | passes of the step |\n|---|---|---|");
-    for (label, threads, p) in &parts {
+    for (label, threads, p) in parts {
         let shares: Vec<String> = p
             .iter()
             .map(|x| format!("{} {:.1} %", x.0, 100.0 * x.1))
             .collect();
         let _ = writeln!(md, "| {label} | {threads} | {} |", shares.join(", "));
     }
-    let _ = writeln!(
-        md,
-        "\nPeer, run side by side on this kind of machine (2 threads): DualSPHysics 5.0 CPU on its \
-         01_DamBreak at dx = 0.0085 m, 410-490 ms per step on 171,496 particles (2,390-2,860 ns \
-         per particle per step), mean dt 8.7e-5 s; see docs/performance.md for the time to \
-         solution."
-    );
-    report::write(Path::new("target/bench/throughput.md"), &md)?;
-    save_json("throughput", serde_json::json!(json))?;
-    println!("{md}");
-    Ok(())
 }
