@@ -201,6 +201,10 @@ fn pareto(p: &Point, all: &[Point]) -> bool {
         .any(|q| q.0 <= p.0 && q.1 <= p.1 && (q.0 < p.0 || q.1 < p.1))
 }
 
+/// A measured run of a case: its variant, R/dx and figures.
+type Row = (&'static Variant, u32, Point);
+
+/// Both cases, every variant at each resolution: the report, its plots and the JSON.
 pub fn run(full: bool) -> anyhow::Result<()> {
     // R/dx = 16 and finer cost minutes per run and sit on the error floor of the lattice's
     // circle (about 1 %, see docs/validation.md); the Cross case runs 10 s of simulated time.
@@ -216,97 +220,116 @@ pub fn run(full: bool) -> anyhow::Result<()> {
     );
     let mut json = Vec::new();
     for (case, _) in CASES {
-        let mut rows: Vec<(&Variant, u32, Point)> = Vec::new();
-        for v in VARIANTS {
-            // The Cross case: R/dx = 8 only, up to 16 with --full.
-            let cross_max = if full { 16 } else { 8 };
-            for &n in res
-                .iter()
-                .filter(|&&n| case == "newtonian" || n <= cross_max)
-            {
-                let p = if v.f32 {
-                    measure_f32(case, n, v.overrides)
-                } else {
-                    super::with_threads(1, || measure(case, n, v.overrides))?
-                };
-                let p = match p {
-                    Ok(p) => p,
-                    Err(e) => {
-                        println!(
-                            "bench precision: {case} {} at R/dx = {n} failed: {e}",
-                            v.key
-                        );
-                        continue;
-                    }
-                };
-                println!(
-                    "metric bench precision case={case} variant={} r_over_dx={n} error_pct={:.3} wall_s={:.2}",
-                    v.key, p.0, p.1
-                );
-                rows.push((v, n, p));
-            }
-        }
-        let points: Vec<Point> = rows.iter().map(|r| r.2).collect();
-        let _ = writeln!(
-            md,
-            "## {case}\n\n| variant | R/dx | fluid | steps | error (%) | wall time per mm of pipe (s) |\n|---|---|---|---|---|---|"
-        );
-        let mut front = Vec::new();
-        for (v, n, p) in &rows {
-            let on = pareto(p, &points);
-            if on {
-                front.push(format!("{} at R/dx = {n}", v.key));
-            }
-            let b = if on { "**" } else { "" };
-            let _ = writeln!(
-                md,
-                "| {b}{}{b} | {n} | {} | {} | {b}{:.3}{b} | {b}{:.2}{b} |",
-                v.label, p.2, p.3, p.0, p.1
-            );
-            json.push(serde_json::json!({"case": case, "variant": v.key, "r_over_dx": n, "error_pct": p.0, "wall_s": p.1, "fluid": p.2, "steps": p.3, "pareto": on}));
-        }
-        let _ = writeln!(md, "\nPareto front: {}.\n", front.join(", "));
-        let mut series: Vec<Series> = VARIANTS
-            .iter()
-            .enumerate()
-            .map(|(i, v)| Series {
-                label: v.label.to_string(),
-                points: rows
-                    .iter()
-                    .filter(|r| r.0.key == v.key)
-                    .map(|r| (r.2 .1, r.2 .0))
-                    .collect(),
-                markers: false,
-                colour: i,
-            })
-            .collect();
-        let mut on_front: Vec<(f64, f64)> = rows
-            .iter()
-            .filter(|r| pareto(&r.2, &points))
-            .map(|r| (r.2 .1, r.2 .0))
-            .collect();
-        on_front.sort_by(|a, b| a.0.total_cmp(&b.0));
-        series.push(Series {
-            label: "Pareto front".into(),
-            points: on_front,
-            markers: true,
-            colour: 7,
-        });
-        let name = format!("precision_{case}.svg");
-        xy(
-            &Path::new(OUT).join(&name),
-            &format!("{case} pipe flow: error against wall time (R/dx = {res:?})"),
-            (
-                "wall time per mm of pipe (s)",
-                "largest L_inf (% of centre velocity)",
-            ),
-            &series,
-            true,
-        )?;
+        let rows = measure_case(case, res, full)?;
+        write_case(&mut md, &mut json, case, &rows);
+        let name = plot_case(case, res, &rows)?;
         let _ = writeln!(md, "![{case}]({name})\n");
     }
     report::write(&Path::new(OUT).join("precision.md"), &md)?;
     save_json("precision", serde_json::json!(json))?;
     println!("{md}");
     Ok(())
+}
+
+/// Every variant of `case` at each resolution (the Cross case at R/dx = 8 only, up to 16
+/// with `full`); a run that fails is reported and left out.
+fn measure_case(case: &str, res: &[u32], full: bool) -> anyhow::Result<Vec<Row>> {
+    let mut rows: Vec<Row> = Vec::new();
+    for v in VARIANTS {
+        let cross_max = if full { 16 } else { 8 };
+        for &n in res
+            .iter()
+            .filter(|&&n| case == "newtonian" || n <= cross_max)
+        {
+            let p = if v.f32 {
+                measure_f32(case, n, v.overrides)
+            } else {
+                super::with_threads(1, || measure(case, n, v.overrides))?
+            };
+            let p = match p {
+                Ok(p) => p,
+                Err(e) => {
+                    println!(
+                        "bench precision: {case} {} at R/dx = {n} failed: {e}",
+                        v.key
+                    );
+                    continue;
+                }
+            };
+            println!(
+                "metric bench precision case={case} variant={} r_over_dx={n} error_pct={:.3} wall_s={:.2}",
+                v.key, p.0, p.1
+            );
+            rows.push((v, n, p));
+        }
+    }
+    Ok(rows)
+}
+
+/// The case's table, its runs on the Pareto front in bold and listed, and their JSON.
+fn write_case(md: &mut String, json: &mut Vec<serde_json::Value>, case: &str, rows: &[Row]) {
+    let points: Vec<Point> = rows.iter().map(|r| r.2).collect();
+    let _ = writeln!(
+        md,
+        "## {case}\n\n| variant | R/dx | fluid | steps | error (%) | wall time per mm of pipe (s) |\n|---|---|---|---|---|---|"
+    );
+    let mut front = Vec::new();
+    for (v, n, p) in rows {
+        let on = pareto(p, &points);
+        if on {
+            front.push(format!("{} at R/dx = {n}", v.key));
+        }
+        let b = if on { "**" } else { "" };
+        let _ = writeln!(
+            md,
+            "| {b}{}{b} | {n} | {} | {} | {b}{:.3}{b} | {b}{:.2}{b} |",
+            v.label, p.2, p.3, p.0, p.1
+        );
+        json.push(serde_json::json!({"case": case, "variant": v.key, "r_over_dx": n, "error_pct": p.0, "wall_s": p.1, "fluid": p.2, "steps": p.3, "pareto": on}));
+    }
+    let _ = writeln!(md, "\nPareto front: {}.\n", front.join(", "));
+}
+
+/// The case's error against wall time, a line per variant and the Pareto front; returns the
+/// plot's file name.
+fn plot_case(case: &str, res: &[u32], rows: &[Row]) -> anyhow::Result<String> {
+    let points: Vec<Point> = rows.iter().map(|r| r.2).collect();
+    let mut series: Vec<Series> = VARIANTS
+        .iter()
+        .enumerate()
+        .map(|(i, v)| Series {
+            label: v.label.to_string(),
+            points: rows
+                .iter()
+                .filter(|r| r.0.key == v.key)
+                .map(|r| (r.2 .1, r.2 .0))
+                .collect(),
+            markers: false,
+            colour: i,
+        })
+        .collect();
+    let mut on_front: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| pareto(&r.2, &points))
+        .map(|r| (r.2 .1, r.2 .0))
+        .collect();
+    on_front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    series.push(Series {
+        label: "Pareto front".into(),
+        points: on_front,
+        markers: true,
+        colour: 7,
+    });
+    let name = format!("precision_{case}.svg");
+    xy(
+        &Path::new(OUT).join(&name),
+        &format!("{case} pipe flow: error against wall time (R/dx = {res:?})"),
+        (
+            "wall time per mm of pipe (s)",
+            "largest L_inf (% of centre velocity)",
+        ),
+        &series,
+        true,
+    )?;
+    Ok(name)
 }
