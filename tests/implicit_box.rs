@@ -48,7 +48,7 @@ fn cube(overrides: &[&str]) -> (f64, f64, u64, usize) {
     };
     run(scene, &opts, |sim| {
         let f = sim.fluid();
-        let p = sim.implicit_pressure().expect("an implicit scene");
+        let p = sim.carried_pressure().expect("an implicit scene");
         let layer = |z: f64| -> f64 {
             let v: Vec<f64> = f
                 .pos

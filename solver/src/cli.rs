@@ -437,28 +437,15 @@ fn check(scene: &Scene) -> anyhow::Result<()> {
         scene.geometry.h_over_dx,
         3.0 * scene.h()
     );
-    match (scene.method.solver.implicit(), sim.solve_log()) {
-        (Some(s), Some(log)) => {
-            let viscous = log.viscous_solver.map_or("none", |v| v.name());
-            println!(
-                "solver     implicit, incompressible (eos not used): viscous solve {viscous}, \
-                 tolerance {:.0e}, at most {} iterations, rotational pressure correction {}",
-                s.tolerance, s.max_iterations, s.rotational
-            );
-            let nu = scene.material.viscosity.nu_max();
-            if nu > 0.0 {
-                println!(
-                    "explicit   its viscous limit would be dt = {:.4e} s",
-                    scene.method.time_step.viscous * scene.h() * scene.h() / nu
-                );
-            }
-        }
-        _ => println!(
-            "c          {:.4e} m/s (u_ref {:.3e} m/s, Mach {:.3})",
-            scene.material.eos.sound_speed(),
-            scene.process.u_ref,
-            scene.process.u_ref / scene.material.eos.sound_speed()
-        ),
+    for (label, text) in sim.describe() {
+        println!("{label:<10} {text}");
+    }
+    let nu = scene.material.viscosity.nu_max();
+    if scene.method.solver.implicit().is_some() && nu > 0.0 {
+        println!(
+            "explicit   its viscous limit would be dt = {:.4e} s",
+            scene.method.time_step.viscous * scene.h() * scene.h() / nu
+        );
     }
     println!("pipeline   {}", sim.pipeline());
     println!("first dt   {dt:.4e} s, set by the {limit} limit");

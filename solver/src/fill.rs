@@ -215,7 +215,7 @@ fn pressures(sim: &Simulation) -> (Real, Real) {
     let (mut sum, mut n) = (0.0, 0usize);
     let gate = sim.gate();
     let radius = sim.scene().process.inflow.map_or(0.0, |i| i.area.sqrt());
-    let implicit = sim.implicit_pressure();
+    let implicit = sim.carried_pressure();
     for (i, ((x, &rho), &k)) in f.pos.iter().zip(&f.rho).zip(&f.kind).enumerate() {
         if k != kind::FLUID {
             continue;

@@ -18,6 +18,7 @@
 pub mod checkpoint;
 #[cfg(feature = "cli")]
 pub mod cli;
+mod columns;
 pub mod error;
 pub mod fill;
 pub mod integrate;
@@ -50,6 +51,6 @@ pub mod two_level;
 pub use error::SolverError;
 pub use scene::Scene;
 pub use simulation::{
-    Features, MomentumVariant, PairParams, Pass, PassTimes, Pipeline, Simulation, Snapshot,
-    SolveFigures, SolveLog, Totals, ViscousSolver,
+    PairParams, PassTimes, Pipeline, Simulation, Snapshot, SolveFigures, SolveLog, Totals,
+    ViscousSolver,
 };

@@ -190,7 +190,7 @@ fn frame_arrays(
                 PointArray::Vector("velocity", v)
             }
             Field::Pressure => {
-                let mut v: Vec<Real> = match sim.implicit_pressure() {
+                let mut v: Vec<Real> = match sim.carried_pressure() {
                     Some(p) => p.to_vec(),
                     None => f.rho.iter().map(|&r| eos.pressure(r)).collect(),
                 };

@@ -4,6 +4,7 @@
 //! particles are fixed, generated once by the mesher and sorted once. Identity is the stable
 //! `id`, never the index, which changes with every sort.
 
+use crate::columns::particle_columns;
 use crate::math::{Real, Vec3};
 
 /// Kind code written to the output (`kind` array).
@@ -28,21 +29,23 @@ pub mod kind {
     }
 }
 
-/// The moving fluid particles.
-#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
-pub struct FluidSet {
-    /// Positions, m.
-    pub pos: Vec<Vec3>,
-    /// Velocities, m/s.
-    pub vel: Vec<Vec3>,
-    /// Densities, kg/m^3 (evolved by the continuity equation).
-    pub rho: Vec<Real>,
-    /// Masses, kg (constant).
-    pub mass: Vec<Real>,
-    /// Stable particle identities.
-    pub id: Vec<u32>,
-    /// [`kind::FLUID`] or [`kind::INFLOW`].
-    pub kind: Vec<u8>,
+particle_columns! {
+    /// The moving fluid particles: the melt's own state, carried from step to step. A field the
+    /// melt carries (a temperature, a tracer) is one more line here.
+    pub struct FluidSet {
+        /// Positions, m.
+        pub pos: Vec3 => Carried,
+        /// Velocities, m/s.
+        pub vel: Vec3 => Carried,
+        /// Densities, kg/m^3 (evolved by the continuity equation).
+        pub rho: Real => Carried,
+        /// Masses, kg (constant).
+        pub mass: Real => Carried,
+        /// Stable particle identities.
+        pub id: u32 => Carried,
+        /// [`kind::FLUID`] or [`kind::INFLOW`].
+        pub kind: u8 => Carried,
+    }
 }
 
 impl FluidSet {
@@ -54,16 +57,6 @@ impl FluidSet {
     /// Whether there are no fluid particles.
     pub fn is_empty(&self) -> bool {
         self.pos.is_empty()
-    }
-
-    /// Reserves room for `additional` more particles in every array.
-    pub fn reserve(&mut self, additional: usize) {
-        self.pos.reserve(additional);
-        self.vel.reserve(additional);
-        self.rho.reserve(additional);
-        self.mass.reserve(additional);
-        self.id.reserve(additional);
-        self.kind.reserve(additional);
     }
 }
 

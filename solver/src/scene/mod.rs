@@ -25,7 +25,7 @@ pub use material::Material;
 pub use method::Method;
 pub use output::{BoundaryOutput, Field, OutputSpec};
 pub use process::{Inflow, InitialFill, InitialVelocity, Process};
-pub use solver::{ImplicitSettings, Preconditioner, Solver};
+pub use solver::{DensityPart, ImplicitSettings, Preconditioner, ShearWalls, Solver};
 pub use time::{TimeSpec, Until};
 
 use crate::math::Real;

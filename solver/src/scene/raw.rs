@@ -68,6 +68,7 @@ pub struct RawScene {
     #[serde(default)]
     pub shifting: f64,
     /// The time integrator (see [`super::solver`]).
+    #[serde(default, deserialize_with = "super::solver::deserialize")]
     pub solver: Option<super::solver::RawSolver>,
 }
 

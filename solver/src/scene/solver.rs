@@ -23,8 +23,10 @@ pub const DEFAULT_MAX_ITERATIONS: u32 = 2000;
 /// Default bulk modulus of the melt, Pa: polymer melts are 1-2 GPa (PP about 1 GPa at 230 C).
 pub const DEFAULT_BULK_MODULUS: f64 = 1e9;
 
-/// The `"solver"` field as written: a name, or an object with the kind and its settings.
-#[derive(Debug, Clone, PartialEq)]
+/// The `"solver"` field as written: a name, or an object with the kind and its settings. Each
+/// setting is the implicit step's own; the explicit step takes none.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RawSolver {
     /// `explicit` or `implicit`.
     pub kind: SolverKind,
@@ -38,6 +40,63 @@ pub struct RawSolver {
     pub bulk_modulus: Option<f64>,
     /// The pressure solves' preconditioner.
     pub preconditioner: Option<Preconditioner>,
+    /// Where the density part of the pressure increment goes.
+    pub density_part: Option<DensityPart>,
+    /// The least viscous number at which `density_part = "auto"` keeps it in the pressure.
+    pub density_part_pressure_from: Option<f64>,
+    /// Which wall velocity a shear-thinning melt's shear rate takes.
+    pub shear_walls: Option<ShearWalls>,
+    /// The least viscous number at which `shear_walls = "auto"` takes the mirrored one.
+    pub mirrored_shear_from: Option<f64>,
+    /// The fraction of a particle's compression the pressure solve undoes a step.
+    pub density_rate: Option<f64>,
+    /// Relative residual at which the solve of the density part stops.
+    pub density_tolerance: Option<f64>,
+    /// Most iterations of the solve of the density part.
+    pub density_max_iterations: Option<u32>,
+    /// The nearest a particle is taken to the mold surface in the shear rate, in spacings.
+    pub shear_nearest: Option<f64>,
+}
+
+impl RawSolver {
+    /// Whether any of the implicit step's settings is given.
+    fn has_settings(&self) -> bool {
+        *self
+            != Self {
+                kind: self.kind,
+                ..Self::default()
+            }
+    }
+}
+
+/// Where the density (compression) part of the implicit pressure increment goes
+/// (docs/method.md, section 20).
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DensityPart {
+    /// `pressure` where the scene's viscous number is at least `density_part_pressure_from`,
+    /// `displacement` below it and without a gate.
+    #[default]
+    Auto,
+    /// It stays in the pressure: the melt's compression is undone by pressure it carries.
+    Pressure,
+    /// It moves the particles but is kept out of the pressure.
+    Displacement,
+}
+
+/// Which wall velocity a shear-thinning melt's shear rate takes in the implicit step
+/// (docs/method.md, section 20).
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ShearWalls {
+    /// `mirrored` with mirrored walls where the scene's viscous number is at least
+    /// `mirrored_shear_from` (or there is no gate), `ghost` otherwise.
+    #[default]
+    Auto,
+    /// The viscous solve's mirrored wall velocity, over the step's neighbour lists.
+    Mirrored,
+    /// Adami's ghost velocity, from the wall pass.
+    Ghost,
 }
 
 /// The preconditioner of the implicit step's pressure solves (docs/method.md, section 20).
@@ -63,51 +122,24 @@ pub enum SolverKind {
     Implicit,
 }
 
-/// The object form of `"solver"`.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawSolverObject {
-    kind: SolverKind,
-    tolerance: Option<f64>,
-    max_iterations: Option<u32>,
-    rotational: Option<bool>,
-    bulk_modulus: Option<f64>,
-    preconditioner: Option<Preconditioner>,
-}
-
-impl<'de> Deserialize<'de> for RawSolver {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let value = serde_json::Value::deserialize(d)?;
-        let object = match value {
-            serde_json::Value::String(_) => {
-                let kind = SolverKind::deserialize(value).map_err(D::Error::custom)?;
-                return Ok(Self {
-                    kind,
-                    tolerance: None,
-                    max_iterations: None,
-                    rotational: None,
-                    bulk_modulus: None,
-                    preconditioner: None,
-                });
-            }
-            serde_json::Value::Object(_) => {
-                RawSolverObject::deserialize(value).map_err(D::Error::custom)?
-            }
-            other => {
-                return Err(D::Error::custom(format!(
-                    "expected \"explicit\", \"implicit\" or an object such as {{\"kind\": \
-                     \"implicit\", \"tolerance\": 1e-6, \"max_iterations\": 2000}}, found {other}"
-                )))
-            }
-        };
-        Ok(Self {
-            kind: object.kind,
-            tolerance: object.tolerance,
-            max_iterations: object.max_iterations,
-            rotational: object.rotational,
-            bulk_modulus: object.bulk_modulus,
-            preconditioner: object.preconditioner,
-        })
+/// Reads `"solver"` as a name or as an object.
+pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<RawSolver>, D::Error> {
+    let value = serde_json::Value::deserialize(d)?;
+    match value {
+        serde_json::Value::String(_) => {
+            let kind = SolverKind::deserialize(value).map_err(D::Error::custom)?;
+            Ok(Some(RawSolver {
+                kind,
+                ..RawSolver::default()
+            }))
+        }
+        serde_json::Value::Object(_) => RawSolver::deserialize(value)
+            .map(Some)
+            .map_err(D::Error::custom),
+        other => Err(D::Error::custom(format!(
+            "expected \"explicit\", \"implicit\" or an object such as {{\"kind\": \
+             \"implicit\", \"tolerance\": 1e-6, \"max_iterations\": 2000}}, found {other}"
+        ))),
     }
 }
 
@@ -139,7 +171,8 @@ impl Solver {
     }
 }
 
-/// The implicit step's linear-solver settings.
+/// The implicit step's settings: its linear solves, and every threshold that changes its
+/// discretisation, each with the default [`validate`] gives it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImplicitSettings {
     /// Relative residual at which each solve stops.
@@ -155,6 +188,42 @@ pub struct ImplicitSettings {
     pub bulk_modulus: Real,
     /// The pressure solves' preconditioner.
     pub preconditioner: Preconditioner,
+    /// Where the density part of the increment goes.
+    pub density_part: DensityPart,
+    /// With [`DensityPart::Auto`], the least viscous number `nu0 / (U h)` at which the density
+    /// part stays in the pressure.
+    pub density_part_pressure_from: Real,
+    /// Which wall velocity a shear-thinning melt's shear rate takes.
+    pub shear_walls: ShearWalls,
+    /// With [`ShearWalls::Auto`], the least viscous number at which it is the mirrored one.
+    pub mirrored_shear_from: Real,
+    /// The fraction of a particle's compression the pressure solve undoes in one step.
+    pub density_rate: Real,
+    /// Relative residual at which the solve of the density part stops (or `tolerance`, if
+    /// looser): a correction of a fraction of the compression a step needs no more.
+    pub density_tolerance: Real,
+    /// Most iterations of the solve of the density part; past them the step keeps the density
+    /// part in its pressure.
+    pub density_max_iterations: u32,
+    /// The nearest a particle is taken to be to the mold surface in the mirrored shear rate, in
+    /// particle spacings (the viscous solve itself takes them as near as it finds them).
+    pub shear_nearest: Real,
+}
+
+/// Defaults of the thresholds (docs/scene.md and docs/method.md, section 20).
+pub mod defaults {
+    /// `solver.density_part_pressure_from`.
+    pub const DENSITY_PART_PRESSURE_FROM: f64 = 4000.0;
+    /// `solver.mirrored_shear_from`.
+    pub const MIRRORED_SHEAR_FROM: f64 = 100.0;
+    /// `solver.density_rate`.
+    pub const DENSITY_RATE: f64 = 0.1;
+    /// `solver.density_tolerance`.
+    pub const DENSITY_TOLERANCE: f64 = 1e-3;
+    /// `solver.density_max_iterations`.
+    pub const DENSITY_MAX_ITERATIONS: u32 = 500;
+    /// `solver.shear_nearest`.
+    pub const SHEAR_NEAREST: f64 = 0.5;
 }
 
 fn invalid(file: &str, field: &str, value: impl std::fmt::Display, rule: &str) -> SceneError {
@@ -172,19 +241,12 @@ pub(super) fn validate(raw: Option<&RawSolver>, file: &str) -> Result<Solver, Sc
         return Ok(Solver::Explicit);
     };
     if raw.kind == SolverKind::Explicit {
-        if raw.tolerance.is_some()
-            || raw.max_iterations.is_some()
-            || raw.rotational.is_some()
-            || raw.bulk_modulus.is_some()
-            || raw.preconditioner.is_some()
-        {
+        if raw.has_settings() {
             return Err(invalid(
                 file,
                 "solver",
                 "explicit with implicit settings",
-                "the explicit step solves no linear system: remove solver.tolerance, \
-                 solver.max_iterations, solver.rotational, solver.bulk_modulus and \
-                 solver.preconditioner, or set \
+                "the explicit step takes no solver settings: keep only solver.kind, or set \
                  solver.kind = \"implicit\"",
             ));
         }
@@ -218,13 +280,96 @@ pub(super) fn validate(raw: Option<&RawSolver>, file: &str) -> Result<Solver, Sc
              1e9-2e9",
         ));
     }
+    let thresholds = Thresholds::of(raw, file)?;
     Ok(Solver::Implicit(ImplicitSettings {
         tolerance: tolerance as Real,
         max_iterations,
         rotational: raw.rotational.unwrap_or(true),
         bulk_modulus: bulk_modulus as Real,
         preconditioner: raw.preconditioner.unwrap_or_default(),
+        density_part: raw.density_part.unwrap_or_default(),
+        density_part_pressure_from: thresholds.density_part_pressure_from,
+        shear_walls: raw.shear_walls.unwrap_or_default(),
+        mirrored_shear_from: thresholds.mirrored_shear_from,
+        density_rate: thresholds.density_rate,
+        density_tolerance: thresholds.density_tolerance,
+        density_max_iterations: thresholds.density_max_iterations,
+        shear_nearest: thresholds.shear_nearest,
     }))
+}
+
+/// The numeric thresholds of the implicit step, checked.
+struct Thresholds {
+    density_part_pressure_from: Real,
+    mirrored_shear_from: Real,
+    density_rate: Real,
+    density_tolerance: Real,
+    density_max_iterations: u32,
+    shear_nearest: Real,
+}
+
+impl Thresholds {
+    fn of(raw: &RawSolver, file: &str) -> Result<Self, SceneError> {
+        let check =
+            |field: &str, value: Option<f64>, default: f64, ok: fn(f64) -> bool, rule: &str| {
+                let v = value.unwrap_or(default);
+                if v.is_finite() && ok(v) {
+                    Ok(v as Real)
+                } else {
+                    Err(invalid(file, field, v, rule))
+                }
+            };
+        let non_negative = |v: f64| v >= 0.0;
+        let density_max_iterations = raw
+            .density_max_iterations
+            .unwrap_or(defaults::DENSITY_MAX_ITERATIONS);
+        if density_max_iterations == 0 {
+            return Err(invalid(
+                file,
+                "solver.density_max_iterations",
+                0,
+                "the solve of the density part needs at least one iteration; 500 is the default",
+            ));
+        }
+        Ok(Self {
+            density_part_pressure_from: check(
+                "solver.density_part_pressure_from",
+                raw.density_part_pressure_from,
+                defaults::DENSITY_PART_PRESSURE_FROM,
+                non_negative,
+                "a viscous number nu0 / (U h), 0 or more; 4000 is the default",
+            )?,
+            mirrored_shear_from: check(
+                "solver.mirrored_shear_from",
+                raw.mirrored_shear_from,
+                defaults::MIRRORED_SHEAR_FROM,
+                non_negative,
+                "a viscous number nu0 / (U h), 0 or more; 100 is the default",
+            )?,
+            density_rate: check(
+                "solver.density_rate",
+                raw.density_rate,
+                defaults::DENSITY_RATE,
+                |v| v > 0.0 && v <= 1.0,
+                "the fraction of a compression undone a step must lie in (0, 1]; 0.1 is the default",
+            )?,
+            density_tolerance: check(
+                "solver.density_tolerance",
+                raw.density_tolerance,
+                defaults::DENSITY_TOLERANCE,
+                |v| v > 0.0 && v < 1.0,
+                "a relative residual in (0, 1); 1e-3 is the default",
+            )?,
+            density_max_iterations,
+            shear_nearest: check(
+                "solver.shear_nearest",
+                raw.shear_nearest,
+                defaults::SHEAR_NEAREST,
+                |v| v > 0.0 && v <= 1.5,
+                "a distance in particle spacings in (0, 1.5]; 0.5 is the default",
+            )?,
+        })
+    }
 }
 
 /// What the implicit step does not yet do, refused with the field to change: it runs the Morris

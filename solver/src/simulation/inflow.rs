@@ -1,15 +1,15 @@
 //! The inflow gate of a filling scene: the buffer's prescribed motion, and the release of
 //! buffer particles into the cavity (docs/method.md, inflow).
 
-use super::Simulation;
+use super::core::Core;
+use crate::columns::Columns;
 use crate::math::{Real, Vec3};
 use crate::particles::kind;
 use crate::scene::Inflow;
-use rayon::prelude::*;
 
 /// The inflow gate of a filling scene.
 #[derive(Clone, Debug)]
-pub(super) struct InflowState {
+pub(crate) struct InflowState {
     pub spec: Inflow,
     pub gate: sprue_mesher::Gate,
     /// Speed at profile value 1 once the ramp is over, m/s: the profile times this carries
@@ -39,37 +39,11 @@ impl InflowState {
     }
 }
 
-impl Simulation {
-    /// Sets the rates of the inflow buffer particles to the gate's prescribed motion at `t`, and
-    /// their density to the one extrapolated with their pressure from the melt in front. Under
-    /// the continuity equation the buffer would compress against its own channel walls; pinned
-    /// at rho0 it carried the gate's compression into the cavity without pressure (the thin
-    /// plate then packed 1.2-2.2x denser than its density said).
-    pub(super) fn prescribe_inflow(&mut self, t: Real) {
-        let Some(inf) = &self.inflow else { return };
-        let (f, ws) = (&mut self.fluid, &mut self.ws);
-        ws.acc_new
-            .par_iter_mut()
-            .zip(ws.drho_new.par_iter_mut())
-            .zip(ws.drho.par_iter_mut())
-            .zip(f.rho.par_iter_mut())
-            .enumerate()
-            .with_min_len(4096)
-            .for_each(|(i, (((acc, drho_new), drho), rho))| {
-                if kind::is_buffer(f.kind[i]) {
-                    *acc = inf.normal * inf.accel(&f.pos[i], t);
-                    // The density extrapolated with the pressure (from the melt in front): a
-                    // buffer particle becomes melt with the density of the melt it joins.
-                    *rho = ws.rho_pred[i];
-                    *drho_new = 0.0;
-                    *drho = 0.0;
-                }
-            });
-    }
-
+impl Core {
     /// Releases the buffer particles that crossed the gate face into the cavity and seeds a new
-    /// buffer particle one buffer depth behind each, with the gate velocity and rho0.
-    pub(super) fn release_inflow(&mut self) {
+    /// buffer particle one buffer depth behind each, with the gate velocity and rho0. Every
+    /// column of the melt, of the shared fields and of the scheme's `own` grows with it.
+    pub(super) fn release_inflow(&mut self, own: &mut dyn Columns) {
         let Some(mut inf) = self.inflow.take() else {
             return;
         };
@@ -84,7 +58,7 @@ impl Simulation {
                     self.fluid.kind[i] = kind::RETURNED;
                     self.fluid.vel[i] = inf.normal * u;
                     // Its last acceleration was the melt's: the next kick must not apply it.
-                    self.ws.acc[i] = inf.normal * inf.accel(&self.fluid.pos[i], self.time);
+                    self.fields.acc[i] = inf.normal * inf.accel(&self.fluid.pos[i], self.time);
                     inf.released -= 1;
                 }
                 continue;
@@ -92,25 +66,32 @@ impl Simulation {
             if s_face < 0.0 {
                 continue;
             }
+            inf.released += 1;
             if k == kind::RETURNED {
                 self.fluid.kind[i] = kind::FLUID;
-                inf.released += 1;
                 continue;
             }
             self.fluid.kind[i] = kind::FLUID;
-            inf.released += 1;
-            let f = &mut self.fluid;
-            let seed = f.pos[i] - inf.normal * inf.depth;
-            let a = inf.normal * inf.accel(&seed, self.time);
-            f.pos.push(seed);
-            f.vel.push(inf.normal * inf.speed(&seed, self.time));
-            f.rho.push(self.scene.material.rho0);
-            f.mass.push(f.mass[i]);
-            f.id.push(self.next_id);
-            f.kind.push(kind::INFLOW);
-            self.next_id += 1;
-            self.ws.grow_by_one(a, self.pipeline.features);
+            self.seed(&inf, i, own);
         }
         self.inflow = Some(inf);
+    }
+
+    /// A new buffer particle one buffer depth behind particle `i`.
+    fn seed(&mut self, inf: &InflowState, i: usize, own: &mut dyn Columns) {
+        let m = self.fluid.len();
+        self.fluid.grow(m);
+        self.fields.grow(m);
+        own.grow(m);
+        let f = &mut self.fluid;
+        let seed = f.pos[i] - inf.normal * inf.depth;
+        f.pos[m] = seed;
+        f.vel[m] = inf.normal * inf.speed(&seed, self.time);
+        f.rho[m] = self.params.rho0;
+        f.mass[m] = f.mass[i];
+        f.id[m] = self.next_id;
+        f.kind[m] = kind::INFLOW;
+        self.fields.acc[m] = inf.normal * inf.accel(&seed, self.time);
+        self.next_id += 1;
     }
 }

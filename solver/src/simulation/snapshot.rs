@@ -3,13 +3,14 @@
 //!
 //! The geometry's particles (walls, dummies, cavity nodes), the grid and the pipeline follow
 //! from the scene, so a resume builds them anew with [`Simulation::new`] and takes the rest
-//! from the snapshot: the fluid in its cell order with its cell list, every workspace array a
-//! step reads of the one before (accelerations, rates, shifts, pressure), the inflow's count,
-//! the clock, the time step and its limit, and the implicit step's warm starts.
+//! from the snapshot: the fluid in its cell order with its cell list, the carried columns of the
+//! shared fields and of the scheme (what a step reads of the one before: accelerations, rates,
+//! shifts, pressure, warm starts), the wall state, the inflow's count, the clock, the time step
+//! and its limit. Scratch columns are left out: a step writes them before it reads them.
 
-use super::implicit::ImplicitCarry;
-use super::workspace::Workspace;
+use super::core::{StepFields, Walls};
 use super::Simulation;
+use crate::columns::Columns;
 use crate::integrate::StepStats;
 use crate::math::Real;
 use crate::particles::{kind, FluidSet};
@@ -20,7 +21,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Serialize, Deserialize)]
 pub struct Snapshot {
     fluid: FluidSet,
-    ws: Workspace,
+    fields: StepFields,
+    walls: Walls,
     fluid_start: Vec<u32>,
     released: Option<u64>,
     next_id: u32,
@@ -29,7 +31,8 @@ pub struct Snapshot {
     dt: Real,
     limit: Limit,
     stats: StepStats,
-    implicit: Option<ImplicitCarry>,
+    /// The scheme's name and what it carries.
+    scheme: (String, Vec<u8>),
     /// Boundary particles and cavity nodes of the geometry it ran in: a check that the scene
     /// it is put back on builds the same particle set.
     boundary_len: usize,
@@ -50,19 +53,25 @@ impl Snapshot {
 impl Simulation {
     /// The state between two steps, for a checkpoint.
     pub fn snapshot(&self) -> Snapshot {
+        let c = &self.core;
+        let mut fluid = c.fluid.clone();
+        fluid.drop_scratch();
+        let mut fields = c.fields.clone();
+        fields.drop_scratch();
         Snapshot {
-            fluid: self.fluid.clone(),
-            ws: self.ws.clone_state(),
-            fluid_start: self.fluid_cells.start.clone(),
-            released: self.inflow.as_ref().map(|i| i.released),
-            next_id: self.next_id,
-            time: self.time,
-            steps: self.steps,
-            dt: self.dt,
-            limit: self.limit,
-            stats: self.stats,
-            implicit: self.implicit.as_ref().map(|i| i.carry()),
-            boundary_len: self.boundary.len(),
+            fluid,
+            fields,
+            walls: c.walls.clone(),
+            fluid_start: c.fluid_cells.start.clone(),
+            released: c.inflow.as_ref().map(|i| i.released),
+            next_id: c.next_id,
+            time: c.time,
+            steps: c.steps,
+            dt: c.dt,
+            limit: c.limit,
+            stats: c.stats,
+            scheme: (self.scheme.name().into(), self.scheme.carry()),
+            boundary_len: c.boundary.len(),
             cavity_len: self.cavity_nodes.len(),
         }
     }
@@ -72,10 +81,49 @@ impl Simulation {
     /// again from the state's figures, for a scene whose time-step factors changed. Says what
     /// does not fit when the scene builds another particle set.
     pub fn restore(&mut self, snap: Snapshot, retime: bool) -> Result<(), String> {
+        self.fits(&snap)?;
+        let n = snap.fluid.len();
+        let buffer = snap
+            .fluid
+            .kind
+            .iter()
+            .filter(|&&k| kind::is_buffer(k))
+            .count();
+        let shifting = self.core.params.shifting > 0.0;
+        let c = &mut self.core;
+        c.fluid = snap.fluid;
+        c.fluid.fit(n, &|_| true);
+        // Room for a full cavity, as at set-up: releasing inflow particles never reallocates.
+        let room = (self.cavity_nodes.len() + buffer).saturating_sub(n);
+        c.fluid.reserve(room);
+        c.fields = snap.fields;
+        c.fields.fit(n, &|name| name != "shift" || shifting);
+        c.walls = snap.walls;
+        c.fluid_cells.start = snap.fluid_start;
+        if let (Some(inf), Some(released)) = (c.inflow.as_mut(), snap.released) {
+            inf.released = released;
+        }
+        self.scheme.restore(&snap.scheme.1, n)?;
+        let c = &mut self.core;
+        c.next_id = snap.next_id;
+        c.time = snap.time;
+        c.steps = snap.steps;
+        c.dt = snap.dt;
+        c.limit = snap.limit;
+        c.stats = snap.stats;
+        if retime {
+            (c.dt, c.limit) = self.scheme.next_dt(c);
+        }
+        Ok(())
+    }
+
+    /// Whether `snap` fits the particle set, gate and scheme this simulation was built with.
+    fn fits(&self, snap: &Snapshot) -> Result<(), String> {
+        let c = &self.core;
         let fits = [
-            ("boundary particles", snap.boundary_len, self.boundary.len()),
+            ("boundary particles", snap.boundary_len, c.boundary.len()),
             ("cavity nodes", snap.cavity_len, self.cavity_nodes.len()),
-            ("cells", snap.fluid_start.len(), self.grid.n_cells() + 1),
+            ("cells", snap.fluid_start.len(), c.grid.n_cells() + 1),
         ];
         for (what, saved, now) in fits {
             if saved != now {
@@ -85,50 +133,12 @@ impl Simulation {
                 ));
             }
         }
-        if snap.released.is_some() != self.inflow.is_some() {
+        if snap.released.is_some() != c.inflow.is_some() {
             return Err("the checkpoint and the scene differ in having an inflow".into());
         }
-        if snap.implicit.is_some() != self.implicit.is_some() {
+        if snap.scheme.0 != self.scheme.name() {
             return Err("the checkpoint and the scene use different solvers".into());
         }
-        let n = snap.fluid.len();
-        let buffer = snap
-            .fluid
-            .kind
-            .iter()
-            .filter(|&&k| kind::is_buffer(k))
-            .count();
-        self.fluid = snap.fluid;
-        // Room for a full cavity, as at set-up: releasing inflow particles never reallocates.
-        let room = (self.cavity_nodes.len() + buffer).saturating_sub(n);
-        self.fluid.reserve(room);
-        self.ws = snap.ws;
-        self.ws.fit(n, self.boundary.len(), self.pipeline.features);
-        self.fluid_cells.start = snap.fluid_start;
-        if let (Some(inf), Some(released)) = (self.inflow.as_mut(), snap.released) {
-            inf.released = released;
-        }
-        if let (Some(imp), Some(carry)) = (self.implicit.as_deref_mut(), snap.implicit) {
-            imp.restore(carry, n);
-        }
-        self.next_id = snap.next_id;
-        self.time = snap.time;
-        self.steps = snap.steps;
-        self.dt = snap.dt;
-        self.limit = snap.limit;
-        self.stats = snap.stats;
-        if retime {
-            self.update_dt();
-        }
         Ok(())
-    }
-}
-
-impl Workspace {
-    /// A copy of every array but the scratch (`tmp_*`), which a step writes before it reads.
-    fn clone_state(&self) -> Workspace {
-        let mut w = self.clone();
-        (w.tmp_v, w.tmp_r, w.tmp_u, w.tmp_k) = Default::default();
-        w
     }
 }
