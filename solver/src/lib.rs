@@ -21,6 +21,7 @@ pub mod cli;
 mod columns;
 pub mod error;
 pub mod fill;
+pub mod forms;
 pub mod integrate;
 pub mod io;
 pub mod kernel;

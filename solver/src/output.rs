@@ -10,7 +10,6 @@
 //! DIR/checkpoint.sprue    the run's whole state (crate::checkpoint)
 //! ```
 
-use crate::fill::FillMap;
 use crate::io::{
     write_atomic, write_points, write_pvd, OutputError, PointArray, SeriesRow, SeriesWriter,
     SolveColumns,
@@ -24,17 +23,15 @@ use std::path::{Path, PathBuf};
 pub struct FrameWriter {
     dir: PathBuf,
     frames: Vec<(Real, String)>,
-    fill_frames: Vec<(Real, String)>,
     series: SeriesWriter,
 }
 
-/// What a [`FrameWriter`] has written: the frames listed in the collections and the rows of
+/// What a [`FrameWriter`] has written: the frames listed in the collection and the rows of
 /// `series.csv`. A checkpoint carries it, so that a resumed run lists and numbers its frames
 /// as the uninterrupted one does.
 #[derive(serde::Serialize, serde::Deserialize)]
 pub struct Written {
     frames: Vec<(Real, String)>,
-    fill_frames: Vec<(Real, String)>,
     series: String,
 }
 
@@ -48,7 +45,6 @@ impl FrameWriter {
         let w = Self {
             dir: dir.to_path_buf(),
             frames: Vec::new(),
-            fill_frames: Vec::new(),
             series: SeriesWriter::new(dir.join("series.csv"), sim.solve_log().is_some()),
         };
         if sim.scene().output.boundary == BoundaryOutput::Once && !sim.boundary().is_empty() {
@@ -78,13 +74,9 @@ impl FrameWriter {
         let w = Self {
             dir: dir.to_path_buf(),
             frames: written.frames,
-            fill_frames: written.fill_frames,
             series: SeriesWriter::resume(dir.join("series.csv"), written.series),
         };
         write_pvd(&dir.join("particles.pvd"), &w.frames)?;
-        if !w.fill_frames.is_empty() {
-            write_pvd(&dir.join("fill.pvd"), &w.fill_frames)?;
-        }
         write_atomic(&dir.join("series.csv"), w.series.text().as_bytes())?;
         Ok(w)
     }
@@ -93,14 +85,8 @@ impl FrameWriter {
     pub fn written(&self) -> Written {
         Written {
             frames: self.frames.clone(),
-            fill_frames: self.fill_frames.clone(),
             series: self.series.text().to_string(),
         }
-    }
-
-    /// The output folder.
-    pub fn dir(&self) -> &Path {
-        &self.dir
     }
 
     /// Writes the current state as the next frame, and its row of `series.csv`. The fields
@@ -137,34 +123,6 @@ impl FrameWriter {
                 }
             }),
         })
-    }
-}
-
-impl FrameWriter {
-    /// Writes the fill-time map as it is at `t` (`fill/fill_NNNN.vtu`, listed in `fill.pvd`), and
-    /// `fill.csv`.
-    pub fn write_fill(&mut self, fill: &FillMap, t: Real) -> Result<(), OutputError> {
-        if self.fill_frames.last().is_some_and(|(tt, _)| *tt == t) {
-            return Ok(());
-        }
-        let name = format!("fill/fill_{:04}.vtu", self.fill_frames.len());
-        write_points(
-            &self.dir.join(&name),
-            fill.nodes(),
-            vec![PointArray::Scalar("fill_time", fill.fill_time().to_vec())],
-        )?;
-        self.fill_frames.push((t, name));
-        write_pvd(&self.dir.join("fill.pvd"), &self.fill_frames)?;
-        write_atomic(&self.dir.join("fill.csv"), fill.csv().as_bytes())
-    }
-
-    /// Writes the final `fill_time.vtu` (its pictures are `render`'s, feature `svg`).
-    pub fn finish_fill(&mut self, fill: &FillMap) -> Result<(), OutputError> {
-        write_points(
-            &self.dir.join("fill_time.vtu"),
-            fill.nodes(),
-            vec![PointArray::Scalar("fill_time", fill.fill_time().to_vec())],
-        )
     }
 }
 

@@ -24,16 +24,7 @@
 use crate::math::{Mat3, Real};
 use rayon::prelude::*;
 
-/// Coefficients of the artificial stress.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ArtificialStress {
-    /// Strength, eps (0.2-0.3).
-    pub eps: Real,
-    /// Exponent n of `f_ab = W(r) / W(dx)`.
-    pub n: i32,
-    /// Build `R` from the pressure alone rather than the full stress.
-    pub from_pressure: bool,
-}
+pub use crate::forms::ArtificialStress;
 
 /// The artificial stress `R_a` of one particle from its pressure, extra stress and density.
 #[inline]

@@ -12,23 +12,7 @@ use crate::math::{Mat3, Real, Vec3};
 use crate::neighbors::{for_each_neighbour, for_each_neighbour_batch, Wrap};
 use rayon::prelude::*;
 
-/// How the boundary enforces no-slip in the viscous terms.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum NoSlip {
-    /// Adami's ghost velocity, mirrored from the fluid's Shepard average.
-    Ghost,
-    /// Boundary particles keep zero velocity (Morris et al. 1997).
-    Zero,
-    /// The implicit step's viscous solve: each wall pair takes the velocity that extrapolates
-    /// the fluid particle's linearly to zero on the mold surface, from the two distances to
-    /// it (Morris et al. 1997, their artificial boundary velocity). Elsewhere (the wall
-    /// pass, the shear rate) it acts as [`NoSlip::Ghost`].
-    Mirror,
-    /// Free slip: no viscous or artificial-viscosity force from the walls (the pressure alone
-    /// keeps the fluid out), and the ghost velocity is the fluid's own average, so the shear
-    /// rate sees no wall shear either.
-    Free,
-}
+pub use crate::forms::NoSlip;
 
 /// Outputs of [`extrapolate`], one slot per boundary particle.
 pub struct WallState<'a> {

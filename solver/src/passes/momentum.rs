@@ -33,41 +33,7 @@ use crate::neighbors::{for_each_neighbour, for_each_neighbour_batch, Stencil, Wr
 use crate::particles::kind;
 use rayon::prelude::*;
 
-/// The pressure-gradient form of the momentum equation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PressureForm {
-    /// `-sum m_b (p_a/rho_a^2 + p_b/rho_b^2) grad W`: conserves momentum (the paper's).
-    Symmetric,
-    /// `-sum m_b (p_b - p_a)/(rho_a rho_b) grad W`: blind to a uniform pressure.
-    Consistent,
-}
-
-/// The viscous term of the momentum equation (the `VISC` parameter of [`rates`] is its [`visc`]
-/// constant).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ViscousForm {
-    /// Morris et al. (1997) Laplacian form.
-    Morris,
-    /// Monaghan-Cleary-Gingold central pair force: conserves angular momentum, so a free
-    /// surface in rigid rotation (a bending jet) feels no viscous drag.
-    Central,
-    /// Divergence of the extra stress `tau = 2 mu d` (the paper's).
-    Stress,
-}
-
-impl ViscousForm {
-    /// How much faster than `nu k^2` the form damps its fastest mode, for the viscous time step.
-    /// The central form tends to `nu (lap v + 2 grad div v)`: a longitudinal wave decays at
-    /// `3 nu k^2`, so its stable step is a third of the Morris form's (measured: the Re = 0.25
-    /// jet at the Morris form's viscous step grew a lateral wobble at its falling tip, 0.65 D at
-    /// 0.075 s, and blew up at 0.107 s; with a third of the step it stays straight).
-    pub fn fastest_decay(self) -> Real {
-        match self {
-            ViscousForm::Central => 3.0,
-            ViscousForm::Morris | ViscousForm::Stress => 1.0,
-        }
-    }
-}
+pub use crate::forms::{PressureForm, ViscousForm};
 
 /// The viscous forms, as the `VISC` parameter of [`rates`].
 pub mod visc {

@@ -95,6 +95,23 @@ impl Rows<'_> {
 }
 
 impl PairList {
+    /// A list of the given rows of neighbour indices, without factors: a hand-made list for
+    /// tests.
+    #[cfg(test)]
+    pub fn of_rows(rows: &[&[u32]]) -> Self {
+        let mut start = vec![0];
+        for r in rows {
+            start.push(start.last().unwrap() + r.len());
+        }
+        Self {
+            start,
+            len: rows.iter().map(|r| r.len() as u32).collect(),
+            index: rows.iter().flat_map(|r| r.iter().copied()).collect(),
+            pairs: rows.iter().map(|r| r.len()).sum(),
+            ..Default::default()
+        }
+    }
+
     /// Number of rows.
     pub fn rows(&self) -> usize {
         self.len.len()

@@ -5,10 +5,10 @@
 use super::error::Check;
 use super::raw::{ArtificialStressFrom, RawScene, RawSlip};
 use super::{SceneError, Solver};
+use crate::forms::ArtificialStress;
+use crate::forms::NoSlip;
+use crate::forms::{PressureForm, ViscousForm};
 use crate::math::Real;
-use crate::passes::artificial_stress::ArtificialStress;
-use crate::passes::boundary::NoSlip;
-use crate::passes::momentum::{PressureForm, ViscousForm};
 use crate::timestep::TimeStepFactors;
 
 /// How the equations are discretised, stepped and kept stable.

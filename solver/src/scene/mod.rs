@@ -18,7 +18,7 @@ pub mod raw;
 mod solver;
 mod time;
 
-pub use crate::passes::momentum::{PressureForm, ViscousForm};
+pub use crate::forms::{PressureForm, ViscousForm};
 pub use error::SceneError;
 pub use geometry::{Geometry, Shape};
 pub use material::Material;
@@ -182,6 +182,13 @@ fn apply_override(root: &mut Value, assignment: &str) -> Result<(), SceneError> 
             message: "expected KEY=VALUE, e.g. --set dx=6.25e-5".into(),
         })?;
     let value = serde_json::from_str(text).unwrap_or_else(|_| Value::String(text.into()));
+    // `"solver": "implicit"` is the short form of `{"kind": "implicit"}`: a setting under it
+    // goes into the long form.
+    if key.starts_with("solver.") {
+        if let Some(kind @ Value::String(_)) = root.get("solver").cloned() {
+            root["solver"] = serde_json::json!({ "kind": kind });
+        }
+    }
     let mut node = root;
     let parts: Vec<&str> = key.split('.').collect();
     for (i, part) in parts.iter().enumerate() {

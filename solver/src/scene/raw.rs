@@ -10,8 +10,8 @@
 #![allow(missing_docs)]
 
 use super::{BoundaryOutput, Field, InitialFill, InitialVelocity, Until};
-use crate::passes::boundary::NoSlip;
-use crate::passes::momentum::{PressureForm, ViscousForm};
+use crate::forms::NoSlip;
+use crate::forms::{PressureForm, ViscousForm};
 use serde::Deserialize;
 
 /// Top level of a scene file.

@@ -395,7 +395,7 @@ pub(super) fn check_supported(scene: &Scene) -> Result<(), SceneError> {
              momentum.viscosity = \"morris\"",
         );
     }
-    if scene.method.no_slip == crate::passes::boundary::NoSlip::Free {
+    if scene.method.no_slip == crate::forms::NoSlip::Free {
         return no(
             "walls.slip",
             "free",

@@ -5,9 +5,10 @@
 //! - [`scheme`]: the interface of a time integrator;
 //! - [`explicit`], [`implicit`]: the two schemes, each its plan, passes and state;
 //! - [`pair_params`]: the pair terms' parameters;
-//! - [`inflow`]: the gate's buffer;
+//! - [`inflow`], [`release`]: the gate's buffer and its release into the cavity;
 //! - [`diagnostics`]: figures of a state, read-only;
-//! - [`snapshot`]: the state between two steps, for checkpoints.
+//! - [`snapshot`]: the state between two steps, for checkpoints;
+//! - [`solve_log`]: the figures of a scheme's linear solves.
 
 pub(crate) mod core;
 mod diagnostics;
@@ -15,14 +16,18 @@ mod explicit;
 mod implicit;
 mod inflow;
 mod pair_params;
+mod release;
 mod scheme;
 mod setup;
 mod snapshot;
+mod solve_log;
+#[cfg(test)]
+mod tests;
 
 pub use diagnostics::Totals;
-pub use implicit::{SolveFigures, SolveLog, ViscousSolver};
 pub use pair_params::PairParams;
 pub use snapshot::Snapshot;
+pub use solve_log::{SolveFigures, SolveLog, ViscousSolver};
 
 use crate::error::SolverError;
 use crate::integrate::StepStats;

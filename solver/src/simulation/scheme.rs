@@ -6,7 +6,7 @@
 //! that implements [`Scheme`], and one arm in [`super::setup`] that builds it.
 
 use super::core::Core;
-use super::implicit::SolveLog;
+use super::solve_log::SolveLog;
 use crate::error::SolverError;
 use crate::math::Real;
 use crate::timestep::Limit;

@@ -243,6 +243,7 @@ fn particles(scene: &Scene) -> Result<Particles, SolverError> {
     })
 }
 
+#[allow(clippy::field_reassign_with_default)]
 /// The melt's particles at `pos`: the first `n_fluid` the initial fill at rest (or with the
 /// scene's initial velocity), the rest the gate's buffer with its motion.
 fn melt(
@@ -267,22 +268,23 @@ fn melt(
             }
         })
         .collect();
-    FluidSet {
-        vel,
-        pos,
-        rho: vec![rho0; n],
-        mass: vec![rho0 * volume; n],
-        id: (0..n as u32).collect(),
-        kind: (0..n)
-            .map(|i| {
-                if i < n_fluid {
-                    kind::FLUID
-                } else {
-                    kind::INFLOW
-                }
-            })
-            .collect(),
-    }
+    // Field by field, so that a column only tests declare starts empty (off) here.
+    let mut fluid = FluidSet::default();
+    fluid.rho = vec![rho0; n];
+    fluid.mass = vec![rho0 * volume; n];
+    fluid.id = (0..n as u32).collect();
+    fluid.kind = (0..n)
+        .map(|i| {
+            if i < n_fluid {
+                kind::FLUID
+            } else {
+                kind::INFLOW
+            }
+        })
+        .collect();
+    fluid.vel = vel;
+    fluid.pos = pos;
+    fluid
 }
 
 /// The gate's buffer nodes and state, for a scene with an inflow.

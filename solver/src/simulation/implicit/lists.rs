@@ -1,7 +1,6 @@
 //! The implicit step's neighbour lists, the mirrored shear rate over them, and the particles'
 //! roles in the solves.
 
-use super::log::ViscousSolver;
 use super::Implicit;
 use crate::math::Vec3;
 use crate::neighbors::Wrap;
@@ -11,6 +10,7 @@ use crate::passes::neighbour_list::Factors;
 use crate::passes::pressure_poisson as ppe;
 use crate::passes::velocity_gradient;
 use crate::simulation::core::{neighbours_only, Core};
+use crate::simulation::solve_log::ViscousSolver;
 
 impl Implicit {
     /// The step's neighbour lists: fluid-fluid and fluid-wall pairs, and (ghost walls) each

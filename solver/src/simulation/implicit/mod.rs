@@ -6,20 +6,18 @@
 //! - [`lists`]: the neighbour lists, the mirrored shear rate, the particles' roles;
 //! - [`predictor`]: the viscous predictor;
 //! - [`pressure`]: the pressure increment and its density part;
-//! - [`advect`]: the projection, the advection and the commit;
-//! - [`log`]: the solves' figures.
+//! - [`advect`]: the projection, the advection and the commit.
 //!
 //! The equations are in [`crate::passes::implicit_viscosity`] and
 //! [`crate::passes::pressure_poisson`], the solvers in [`crate::krylov`].
 
 mod advect;
 mod lists;
-pub(crate) mod log;
 pub(crate) mod plan;
 mod predictor;
 mod pressure;
 
-pub use log::{SolveFigures, SolveLog, ViscousSolver};
+use super::solve_log::{SolveFigures, SolveLog};
 
 use super::core::{wrapped, Core};
 use super::scheme::Scheme;

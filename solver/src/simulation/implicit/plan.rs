@@ -1,10 +1,10 @@
 //! The implicit step's plan: the choices its settings make for a scene, once, and the passes
 //! they give.
 
-use super::log::ViscousSolver;
 use crate::math::Real;
 use crate::passes::boundary::NoSlip;
 use crate::scene::{DensityPart, ImplicitSettings, InitialFill, Scene, ShearWalls};
+use crate::simulation::solve_log::ViscousSolver;
 
 /// One pass of the implicit step. The arrays named are the core's and the step's own.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -213,5 +213,67 @@ impl Choices {
                 ),
             ),
         ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Solver;
+
+    fn scene(file: &str, set: &[&str]) -> Scene {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../molds")
+            .join(file);
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        Scene::load(&path, &set).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    fn choices(s: &Scene) -> Choices {
+        let Solver::Implicit(settings) = &s.method.solver else {
+            panic!("an implicit scene")
+        };
+        Choices::of(s, settings, s.h())
+    }
+
+    /// The viscous number is `nu0 / (U h)` of the scene; `auto` compares it with the settings'
+    /// thresholds, and a named choice overrides it.
+    #[test]
+    fn the_settings_choose_from_the_scenes_viscous_number() {
+        let pp = scene("thin_plate_pp.json", &[]);
+        let c = choices(&pp);
+        let expected = 541.0 / 750.0 / (1.0 * 5e-4);
+        println!(
+            "PP plate: viscous number {:?} (expected {expected})",
+            c.viscous_number
+        );
+        assert!((c.viscous_number.unwrap() / expected - 1.0).abs() < 1e-3);
+        assert!(!c.density_in_pressure && c.mirrored_shear && c.free_surface);
+        let c = choices(&scene(
+            "thin_plate_pp.json",
+            &["solver.density_part_pressure_from=1000"],
+        ));
+        assert!(c.density_in_pressure);
+        let c = choices(&scene(
+            "thin_plate_pp.json",
+            &["solver.density_part=\"pressure\""],
+        ));
+        assert!(c.density_in_pressure);
+        let c = choices(&scene(
+            "thin_plate_pp.json",
+            &["solver.shear_walls=\"ghost\""],
+        ));
+        assert!(!c.mirrored_shear);
+        let c = choices(&scene(
+            "thin_plate_pp.json",
+            &["solver.mirrored_shear_from=2000"],
+        ));
+        assert!(!c.mirrored_shear);
+        // The paper's runny melt (about 2): the ghost shear rate; no gate: mirrored.
+        assert!(!choices(&scene("thin_plate_implicit.json", &[])).mirrored_shear);
+        let pipe = choices(&scene("poiseuille_viscous_cross.json", &[]));
+        assert!(pipe.viscous_number.is_none() && pipe.mirrored_shear && !pipe.free_surface);
+        // The strip (40,000 at 8 across, 20,000 here): the density part in the pressure.
+        assert!(choices(&scene("strip.json", &[])).density_in_pressure);
     }
 }

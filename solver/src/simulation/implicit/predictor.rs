@@ -1,7 +1,6 @@
 //! The viscous predictor: backward Euler on the viscous term, with the body force and the
 //! start's pressure gradient on the right, `v*` into `vel_pred`.
 
-use super::log::ViscousSolver;
 use super::Implicit;
 use crate::error::SolverError;
 use crate::krylov::{self, Stop};
@@ -9,6 +8,7 @@ use crate::math::{Real, Vec3};
 use crate::passes::implicit_viscosity::{self as visc, Fluid, Operator, Walls};
 use crate::passes::pressure_poisson::role;
 use crate::simulation::core::Core;
+use crate::simulation::solve_log::ViscousSolver;
 use rayon::prelude::*;
 
 impl Implicit {

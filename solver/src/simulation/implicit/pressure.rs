@@ -444,3 +444,151 @@ impl Implicit {
         std::mem::swap(&mut own.dp, &mut own.scratch);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Three particles in a row, 0-1-2, each the other's neighbour along the row.
+    fn row_of_three() -> PairList {
+        PairList::of_rows(&[&[1], &[0, 2], &[1]])
+    }
+
+    #[test]
+    fn the_source_undoes_compression_and_only_away_from_the_surface_expansion() {
+        let fl = row_of_three();
+        let (rate, dt) = (0.1, 1e-3);
+        let div = [2.0, -1.0, 0.5];
+        let dinv = [1.0; 3];
+        // Particle 0 compressed by 10 %, 1 drawn apart by 10 %, 2 at rest; 2 is at the surface.
+        let sums = [1.1, 0.9, 1.0];
+        let role = [role::INTERIOR, role::INTERIOR, role::SURFACE];
+        let (mut source, mut q) = ([0.0; 3], [0.0; 3]);
+        for two_sided in [false, true] {
+            source_for(
+                &fl,
+                &role,
+                &dinv,
+                &sums,
+                two_sided,
+                rate,
+                &div,
+                dt,
+                &mut source,
+                &mut q,
+            );
+            println!("two-sided {two_sided}: q {q:?}, source {source:?}");
+            assert!((q[0] - rate * 0.1).abs() < 1e-12);
+            // Particle 1 has a surface neighbour (2): its low sum is the kernel's truncation,
+            // not expansion, both ways.
+            assert_eq!(q[1], 0.0);
+            assert_eq!((q[2], source[2]), (0.0, 0.0), "no equation at the surface");
+            assert!((source[0] - (-div[0] / dt + q[0] / (dt * dt))).abs() < 1e-6 * source[0].abs());
+            assert_eq!(source[1], -div[1] / dt);
+        }
+        // Away from the surface, two-sided: particle 1's expansion is undone too.
+        let role = [role::INTERIOR; 3];
+        source_for(
+            &fl,
+            &role,
+            &dinv,
+            &sums,
+            true,
+            rate,
+            &div,
+            dt,
+            &mut source,
+            &mut q,
+        );
+        assert!((q[1] + rate * 0.1).abs() < 1e-12, "{q:?}");
+        source_for(
+            &fl,
+            &role,
+            &dinv,
+            &sums,
+            false,
+            rate,
+            &div,
+            dt,
+            &mut source,
+            &mut q,
+        );
+        assert_eq!(q[1], 0.0, "one-sided: {q:?}");
+        // A particle without coefficients has no equation.
+        let dinv = [1.0, 0.0, 1.0];
+        source_for(
+            &fl,
+            &role,
+            &dinv,
+            &sums,
+            true,
+            rate,
+            &div,
+            dt,
+            &mut source,
+            &mut q,
+        );
+        assert_eq!((q[1], source[1]), (0.0, 0.0));
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn source_for(
+        fl: &PairList,
+        role: &[u8],
+        dinv: &[Real],
+        sums: &[Real],
+        two_sided: bool,
+        rate: Real,
+        div: &[Real],
+        dt: Real,
+        source_out: &mut [Real],
+        q: &mut [Real],
+    ) {
+        source(
+            fl,
+            (role, dinv, sums),
+            (true, two_sided),
+            rate,
+            div,
+            dt,
+            (source_out, q),
+        );
+    }
+
+    #[test]
+    fn the_pressure_change_is_the_increment_less_what_is_not_pressure() {
+        let dt = 1e-3;
+        let role = [role::INTERIOR, role::SURFACE, role::PRESCRIBED];
+        let dp = [10.0, 20.0, 30.0];
+        let kept = [1.0, 2.0, 3.0];
+        let moved = [1e-6, 0.0, 0.0];
+        let (mu, div, q) = ([100.0; 3], [0.5; 3], [1e-4; 3]);
+        let p = [7.0, 8.0, 9.0];
+        let mut out = [0.0; 3];
+        let fields = (&mu[..], &div[..], &q[..]);
+        pressure_change(
+            (true, true),
+            &role,
+            (&dp, Some(&kept), &moved),
+            fields,
+            &p,
+            dt,
+            &mut out,
+        );
+        // Interior: dp - kept - moved / dt^2 - mu (div - q / dt) = 10 - 1 - 1 - 100 (0.5 - 0.1).
+        assert!((out[0] - (10.0 - 1.0 - 1.0 - 40.0)).abs() < 1e-9, "{out:?}");
+        // Surface and buffer: what brings p back to zero (the buffer's is set afterwards).
+        assert_eq!(&out[1..], &[-8.0, -9.0]);
+        // Confined (no roles), without the rotational term: the increment itself.
+        pressure_change(
+            (false, false),
+            &role,
+            (&dp, None, &moved),
+            fields,
+            &p,
+            dt,
+            &mut out,
+        );
+        assert_eq!(out, dp);
+    }
+}

@@ -1,4 +1,4 @@
-//! The implicit step's figures: iterations and residuals of its solves, per frame and over the
+//! The figures of a scheme's linear solves (the implicit step's): iterations and residuals of its solves, per frame and over the
 //! run, and the counts `summary.json` reports.
 
 use crate::krylov;
@@ -54,7 +54,7 @@ pub struct SolveFigures {
 }
 
 impl SolveFigures {
-    pub(super) fn add(
+    pub(crate) fn add(
         &mut self,
         viscous: &krylov::Report,
         pressure: &krylov::Report,
