@@ -302,6 +302,30 @@ fn the_implicit_step_takes_what_it_does_and_refuses_the_rest() {
     assert_mentions(&msg, &["solver", "unknown variant `implcit`"]);
     let msg = error_with(&[r#"solver={"kind":"implicit","tolerence":1e-6}"#]);
     assert_mentions(&msg, &["solver", "unknown field `tolerence`"]);
+    // The thresholds that change the discretisation, in the solver's namespace.
+    let s = ok(&[
+        "solver=implicit",
+        "solver.density_part=pressure",
+        "solver.density_rate=0.2",
+    ]);
+    let settings = s.method.solver.implicit().expect("implicit");
+    assert_eq!(settings.density_part, sprue::scene::DensityPart::Pressure);
+    assert_eq!(settings.density_rate, 0.2);
+    assert_eq!(settings.density_part_pressure_from, 4000.0);
+    let msg = error_with(&["solver=implicit", "solver.density_rate=0"]);
+    assert_mentions(&msg, &["solver.density_rate", "(0, 1]"]);
+    let msg = error_with(&["solver=implicit", "solver.shear_nearest=2"]);
+    assert_mentions(&msg, &["solver.shear_nearest", "spacings"]);
+    let msg = error_with(&["solver=implicit", "solver.density_max_iterations=0"]);
+    assert_mentions(&msg, &["solver.density_max_iterations"]);
+    let msg = error_with(&[
+        "solver=implicit",
+        "walls.no_slip=ghost",
+        "solver.shear_walls=mirrored",
+    ]);
+    assert_mentions(&msg, &["solver.shear_walls", "walls.no_slip"]);
+    let msg = error_with(&[r#"solver={"kind":"explicit","density_rate":0.2}"#]);
+    assert_mentions(&msg, &["solver.density_rate", "explicit step"]);
 }
 
 #[test]

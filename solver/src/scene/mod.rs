@@ -22,7 +22,7 @@ pub use crate::forms::{PressureForm, ViscousForm};
 pub use error::SceneError;
 pub use geometry::{Geometry, Shape};
 pub use material::Material;
-pub use method::Method;
+pub use method::{ExplicitOptions, Method};
 pub use output::{BoundaryOutput, Field, OutputSpec};
 pub use process::{Inflow, InitialFill, InitialVelocity, Process};
 pub use solver::{DensityPart, ImplicitSettings, Preconditioner, ShearWalls, Solver};

@@ -11,6 +11,7 @@
 //! (docs/method.md, section 20). Its own raw struct and rules live here, apart from the rest of
 //! the scene.
 
+use super::method::ExplicitOptions;
 use super::{PressureForm, Scene, SceneError, ViscousForm};
 use crate::math::Real;
 use serde::de::Error as _;
@@ -59,13 +60,36 @@ pub struct RawSolver {
 }
 
 impl RawSolver {
-    /// Whether any of the implicit step's settings is given.
-    fn has_settings(&self) -> bool {
-        *self
-            != Self {
-                kind: self.kind,
-                ..Self::default()
-            }
+    /// The implicit step's settings given, by their JSON paths.
+    fn given(&self) -> Vec<&'static str> {
+        let set = [
+            ("solver.tolerance", self.tolerance.is_some()),
+            ("solver.max_iterations", self.max_iterations.is_some()),
+            ("solver.rotational", self.rotational.is_some()),
+            ("solver.bulk_modulus", self.bulk_modulus.is_some()),
+            ("solver.preconditioner", self.preconditioner.is_some()),
+            ("solver.density_part", self.density_part.is_some()),
+            (
+                "solver.density_part_pressure_from",
+                self.density_part_pressure_from.is_some(),
+            ),
+            ("solver.shear_walls", self.shear_walls.is_some()),
+            (
+                "solver.mirrored_shear_from",
+                self.mirrored_shear_from.is_some(),
+            ),
+            ("solver.density_rate", self.density_rate.is_some()),
+            ("solver.density_tolerance", self.density_tolerance.is_some()),
+            (
+                "solver.density_max_iterations",
+                self.density_max_iterations.is_some(),
+            ),
+            ("solver.shear_nearest", self.shear_nearest.is_some()),
+        ];
+        set.iter()
+            .filter(|(_, on)| *on)
+            .map(|(name, _)| *name)
+            .collect()
     }
 }
 
@@ -143,12 +167,11 @@ pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<RawS
     }
 }
 
-/// The time integrator of a validated scene.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+/// The time integrator of a validated scene, with its own options.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Solver {
-    /// Weakly compressible, explicit kick-drift-kick leapfrog.
-    #[default]
-    Explicit,
+    /// Weakly compressible, explicit kick-drift-kick leapfrog, with its stabilisers.
+    Explicit(ExplicitOptions),
     /// Incremental pressure correction for confined, very viscous flow.
     Implicit(ImplicitSettings),
 }
@@ -157,15 +180,23 @@ impl Solver {
     /// The implicit settings, if the scene runs the implicit step.
     pub fn implicit(&self) -> Option<&ImplicitSettings> {
         match self {
-            Solver::Explicit => None,
+            Solver::Explicit(_) => None,
             Solver::Implicit(s) => Some(s),
+        }
+    }
+
+    /// The explicit step's options, if the scene runs the explicit step.
+    pub fn explicit(&self) -> Option<&ExplicitOptions> {
+        match self {
+            Solver::Explicit(o) => Some(o),
+            Solver::Implicit(_) => None,
         }
     }
 
     /// `"explicit"` or `"implicit"`.
     pub fn name(&self) -> &'static str {
         match self {
-            Solver::Explicit => "explicit",
+            Solver::Explicit(_) => "explicit",
             Solver::Implicit(_) => "implicit",
         }
     }
@@ -238,19 +269,23 @@ fn invalid(file: &str, field: &str, value: impl std::fmt::Display, rule: &str) -
 /// The field's own rules.
 pub(super) fn validate(raw: Option<&RawSolver>, file: &str) -> Result<Solver, SceneError> {
     let Some(raw) = raw else {
-        return Ok(Solver::Explicit);
+        return Ok(Solver::Explicit(ExplicitOptions::default()));
     };
     if raw.kind == SolverKind::Explicit {
-        if raw.has_settings() {
+        let given = raw.given();
+        if !given.is_empty() {
             return Err(invalid(
                 file,
                 "solver",
                 "explicit with implicit settings",
-                "the explicit step takes no solver settings: keep only solver.kind, or set \
-                 solver.kind = \"implicit\"",
+                &format!(
+                    "the explicit step solves no linear system and takes no solver settings: \
+                     remove {}, or set solver.kind = \"implicit\"",
+                    given.join(", ")
+                ),
             ));
         }
-        return Ok(Solver::Explicit);
+        return Ok(Solver::Explicit(ExplicitOptions::default()));
     }
     let tolerance = raw.tolerance.unwrap_or(DEFAULT_TOLERANCE);
     if !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0) {
@@ -375,10 +410,20 @@ impl Thresholds {
 /// What the implicit step does not yet do, refused with the field to change: it runs the Morris
 /// viscous form and the consistent pressure gradient, without the explicit step's stabilisers.
 pub(super) fn check_supported(scene: &Scene) -> Result<(), SceneError> {
-    if scene.method.solver.implicit().is_none() {
+    let Some(settings) = scene.method.solver.implicit() else {
         return Ok(());
-    }
+    };
     let file = scene.source.as_str();
+    let mirror = scene.method.no_slip == crate::forms::NoSlip::Mirror;
+    if settings.shear_walls == ShearWalls::Mirrored && !mirror {
+        return Err(invalid(
+            file,
+            "solver.shear_walls",
+            "mirrored",
+            "the mirrored wall velocity is the viscous solve's with walls.no_slip = \"mirror\": \
+             set that, or solver.shear_walls = \"ghost\" or \"auto\"",
+        ));
+    }
     let no = |field: &str, value: &str, what: &str| {
         Err(invalid(
             file,
@@ -409,25 +454,6 @@ pub(super) fn check_supported(scene: &Scene) -> Result<(), SceneError> {
             "the symmetric pressure gradient: it projects with the consistent gradient; set \
              momentum.pressure = \"consistent\"",
         );
-    }
-    // Free-surface and stabilisation terms of the explicit step; `walls.tension = false`
-    // clamps the wall pressure at zero, which the implicit step's zero-mean pressure is not.
-    let m = &scene.method;
-    let explicit_only: [(&str, bool); 5] = [
-        ("density_diffusion", m.density_diffusion > 0.0),
-        ("xsph", m.xsph > 0.0),
-        ("density_reinit", m.density_reinit > 0),
-        ("walls.repulsion", m.wall_repulsion),
-        ("walls.tension", !m.wall_tension),
-    ];
-    for (field, on) in explicit_only {
-        if on {
-            return no(
-                field,
-                "set",
-                &format!("{field}: remove it, or use solver = explicit"),
-            );
-        }
     }
     Ok(())
 }

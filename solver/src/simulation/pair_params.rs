@@ -28,21 +28,23 @@ impl PairParams {
     /// The parameters of `scene` with its kernel.
     pub fn of(scene: &Scene, kernel: &QuinticSpline) -> Self {
         let method = &scene.method;
+        // The implicit step has none of the explicit step's options: every term off.
+        let o = method.solver.explicit().copied().unwrap_or_default();
         let c = scene.material.eos.sound_speed();
         let (dx, u_ref) = (scene.geometry.dx, scene.process.u_ref);
         Self {
             body_force: scene.process.body_force,
-            density_diffusion: method.density_diffusion * kernel.h() * c,
-            repulsion: if method.wall_repulsion {
+            density_diffusion: o.density_diffusion * kernel.h() * c,
+            repulsion: if o.wall_repulsion {
                 (4.0 * u_ref * u_ref, dx)
             } else {
                 (0.0, 0.0)
             },
-            artificial_stress: match method.artificial_stress {
+            artificial_stress: match o.artificial_stress {
                 Some(a) => (1.0 / kernel.w(dx), a.n),
                 None => (0.0, 0),
             },
-            artificial_viscosity: match method.artificial_viscosity {
+            artificial_viscosity: match o.artificial_viscosity {
                 Some((alpha, beta)) => (alpha * c, beta),
                 None => (0.0, 0.0),
             },
@@ -52,7 +54,7 @@ impl PairParams {
                 } else {
                     1.0
                 },
-                if method.artificial_viscosity_walls {
+                if o.artificial_viscosity_walls {
                     1.0
                 } else {
                     0.0

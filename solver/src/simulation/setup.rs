@@ -67,9 +67,9 @@ impl Simulation {
 fn scheme(scene: &Scene, core: &Core) -> Box<dyn Scheme> {
     let (n, nb) = (core.fluid.len(), core.boundary.len());
     match &scene.method.solver {
-        Solver::Explicit => {
-            let features = Features::of(scene, nb > 0, core.inflow.is_some());
-            Box::new(Explicit::new(scene, features, n, nb))
+        Solver::Explicit(options) => {
+            let features = Features::of(scene, options, nb > 0, core.inflow.is_some());
+            Box::new(Explicit::new(scene, options, features, n, nb))
         }
         Solver::Implicit(settings) => {
             Box::new(Implicit::new(scene, *settings, core.kernel.h(), nb > 0, n))
@@ -164,7 +164,10 @@ fn params(scene: &Scene, kernel: &QuinticSpline, walls: bool) -> Params {
         viscosity: material.viscosity,
         pairs: PairParams::of(scene, kernel),
         no_slip: method.no_slip,
-        wall_p_min: if method.wall_tension { Real::MIN } else { 0.0 },
+        wall_p_min: match method.solver.explicit() {
+            Some(o) if !o.wall_tension => 0.0,
+            _ => Real::MIN,
+        },
         max_density_error: method.max_density_error,
         walls,
         skip_far_boundary: true,

@@ -12,7 +12,7 @@ use crate::error::SolverError;
 use crate::math::{Mat3, Real, Vec3};
 use crate::neighbors::Wrap;
 use crate::passes;
-use crate::scene::Scene;
+use crate::scene::{ExplicitOptions, Scene};
 use crate::timestep::{stable_dt, Limit, TimeStepFactors};
 use plan::{Features, Pass, Plan};
 use std::time::{Duration, Instant};
@@ -49,13 +49,21 @@ pub(crate) struct Explicit {
     c: Real,
     /// The fastest viscous decay rate's coefficient: `nu_max` times the viscous form's factor.
     nu_decay: Real,
+    /// The scene and its explicit options, for a plan made again without its savings.
     scene: Scene,
+    options: ExplicitOptions,
 }
 
 impl Explicit {
     /// The scheme of `scene` for `n` fluid and `nb` boundary particles.
-    pub fn new(scene: &Scene, features: Features, n: usize, nb: usize) -> Self {
-        let plan = Plan::new(scene, features);
+    pub fn new(
+        scene: &Scene,
+        options: &ExplicitOptions,
+        features: Features,
+        n: usize,
+        nb: usize,
+    ) -> Self {
+        let plan = Plan::new(scene, options, features);
         let mut fields = ExplicitFields::default();
         fields.fit(n, &Self::on(features));
         let method = &scene.method;
@@ -69,6 +77,7 @@ impl Explicit {
             c: scene.material.eos.sound_speed(),
             nu_decay: scene.material.viscosity.nu_max() * method.viscous_form.fastest_decay(),
             scene: scene.clone(),
+            options: *options,
         }
     }
 
@@ -241,7 +250,7 @@ impl Scheme for Explicit {
             c.params.skip_far_boundary = false;
             c.walls.fluid_near.clear();
         }
-        self.plan = Plan::new(&self.scene, features);
+        self.plan = Plan::new(&self.scene, &self.options, features);
         self.times = vec![Duration::ZERO; self.plan.passes().len()];
     }
 }

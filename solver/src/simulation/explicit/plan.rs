@@ -4,7 +4,7 @@
 use crate::math::Real;
 use crate::passes::artificial_stress::ArtificialStress;
 use crate::passes::momentum::{PressureForm, ViscousForm};
-use crate::scene::Scene;
+use crate::scene::{ExplicitOptions, Scene};
 
 /// One pass of the explicit step. The arrays named are the simulation's: the fluid's `pos`, `vel`,
 /// `rho` (the committed state), the workspace's `pos_new`, `vel_pred`, `rho_pred` (the state the
@@ -133,18 +133,18 @@ pub struct Features {
 
 impl Features {
     /// What a scene needs, with or without boundary particles and an inflow.
-    pub fn of(scene: &Scene, walls: bool, inflow: bool) -> Self {
+    pub fn of(scene: &Scene, options: &ExplicitOptions, walls: bool, inflow: bool) -> Self {
         let method = &scene.method;
         let stress = method.viscous_form == ViscousForm::Stress;
         // The full-stress artificial stress needs the extra stress every step.
-        let art_tau = method.artificial_stress.is_some_and(|a| !a.from_pressure);
+        let art_tau = options.artificial_stress.is_some_and(|a| !a.from_pressure);
         Self {
             shear_in_step: stress || art_tau || scene.material.viscosity.is_shear_dependent(),
             stress,
-            artificial_stress: method.artificial_stress.is_some(),
+            artificial_stress: options.artificial_stress.is_some(),
             extra_stress: stress || art_tau,
             walls,
-            xsph: method.xsph > 0.0,
+            xsph: options.xsph > 0.0,
             shifting: method.shifting > 0.0,
             skip_far_boundary: true,
             inflow,
@@ -165,8 +165,8 @@ pub struct Plan {
 
 impl Plan {
     /// The plan of `scene` with the given features.
-    pub fn new(scene: &Scene, features: Features) -> Self {
-        let (f, method) = (features, &scene.method);
+    pub fn new(scene: &Scene, options: &ExplicitOptions, features: Features) -> Self {
+        let (f, method, o) = (features, &scene.method, options);
         let mut passes = vec![Pass::Drift, Pass::Sort, Pass::Predict];
         let start = passes.len();
         let constant_nu = (!f.shear_in_step).then(|| scene.material.viscosity.nu(0.0));
@@ -179,7 +179,7 @@ impl Plan {
         push(f.inflow, Pass::InflowPressure);
         push(f.walls, Pass::WallPressure);
         push(f.shear_in_step, Pass::VelocityGradient);
-        if let Some(a) = method.artificial_stress {
+        if let Some(a) = o.artificial_stress {
             push(true, Pass::ArtificialStress(a));
         }
         push(f.stress && f.walls, Pass::WallStress);
@@ -188,18 +188,18 @@ impl Plan {
             Pass::Momentum(MomentumVariant {
                 consistent: method.pressure_form == PressureForm::Consistent,
                 viscous: method.viscous_form,
-                diffusion: method.density_diffusion > 0.0,
+                diffusion: o.density_diffusion > 0.0,
                 artificial_stress: f.artificial_stress,
-                artificial_viscosity: method.artificial_viscosity.is_some(),
+                artificial_viscosity: o.artificial_viscosity.is_some(),
             }),
         );
-        push(f.xsph, Pass::Xsph(method.xsph));
+        push(f.xsph, Pass::Xsph(o.xsph));
         push(f.inflow, Pass::InflowMotion);
         let end = passes.len();
         passes.push(Pass::Kick);
-        if method.density_reinit > 0 {
+        if o.density_reinit > 0 {
             passes.push(Pass::DensityReinit {
-                every: method.density_reinit as u64,
+                every: o.density_reinit as u64,
             });
         }
         if f.shifting {
