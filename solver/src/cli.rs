@@ -5,7 +5,7 @@ use crate::run::{run, Progress, Resume, RunOptions};
 use crate::{Scene, SolverError};
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::sync::Arc;
 use std::time::Instant;
@@ -137,102 +137,7 @@ pub fn main() -> anyhow::Result<()> {
                     .build_global()
                     .context("cannot set the thread count")?;
             }
-            let stop = interrupt_flag()?;
-            let scene_overrides = scene.set.clone();
-            let (scene, out, resume) = match resume {
-                Some(dir) => {
-                    let (scene, resume) = resume_scene(&dir, &scene, force)?;
-                    (scene, dir, Some(resume))
-                }
-                None => {
-                    let default_dir = out
-                        .clone()
-                        .unwrap_or_else(|| PathBuf::from("out").join(DEFAULT_NAME));
-                    let scene = scene.load(&default_dir)?;
-                    let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
-                    (scene, out, None)
-                }
-            };
-            let name = scene.name.clone();
-            if !quiet {
-                match &resume {
-                    Some(r) => eprintln!(
-                        "[sprue] resuming {name} ({}) in {} from t = {:.6e} s, step {}{}",
-                        scene.source,
-                        out.display(),
-                        r.record.time,
-                        r.record.steps,
-                        if r.record.changed.is_empty() {
-                            String::new()
-                        } else {
-                            format!(", changed: {}", r.record.changed.join(", "))
-                        }
-                    ),
-                    None => eprintln!(
-                        "[sprue] running {name} ({}) into {}",
-                        scene.source,
-                        out.display()
-                    ),
-                }
-            }
-            let opts = RunOptions {
-                out_dir: Some(out.clone()),
-                progress: if quiet {
-                    Progress::Quiet
-                } else {
-                    Progress::Auto
-                },
-                overrides: match &resume {
-                    Some(r) => r
-                        .checkpoint
-                        .header
-                        .overrides
-                        .iter()
-                        .chain(&r.record.set)
-                        .cloned()
-                        .collect(),
-                    None => scene_overrides.clone(),
-                },
-                stop: Some(stop),
-                resume,
-            };
-            let s = match run(scene, &opts, |_| {}) {
-                Ok(s) => s,
-                Err(e) => return Err(run_failed(e, &out)),
-            };
-            if !quiet {
-                println!(
-                    "{name}: {} steps to t = {:.4} s in {:.1} s ({:.0} ns per particle per step, {:.1} \
-                     neighbours, {} threads); {} fluid, {} wall, {} dummy particles",
-                    s.steps,
-                    s.t_reached,
-                    s.wall_time_s,
-                    s.ns_per_particle_step,
-                    s.mean_neighbours,
-                    s.threads,
-                    s.particles.fluid,
-                    s.particles.wall,
-                    s.particles.dummy
-                );
-                println!(
-                    "output: {0}/particles.pvd (open in ParaView), {0}/series.csv, {0}/summary.json",
-                    out.display()
-                );
-                if let Some(f) = &s.fill {
-                    let state = match (f.fill_time_s, f.short_shot) {
-                        (Some(t), _) => format!("filled at t = {t:.4} s"),
-                        (None, true) => "short shot".to_string(),
-                        (None, false) => "not full at t_end".to_string(),
-                    };
-                    println!(
-                        "filling: {state} (V/Q = {:.4} s), fill fraction {:.2} %; pictures {d}/fill_time.svg and {d}/fill_history.svg, fill-time map {d}/fill_time.vtu",
-                        f.expected_fill_time_s,
-                        100.0 * f.fill_fraction,
-                        d = out.display(),
-                    );
-                }
-            }
-            Ok(())
+            run_command(scene, out, quiet, resume, force)
         }
         Command::Check { scene } => check(&scene.load(&PathBuf::from("out").join(DEFAULT_NAME))?),
         Command::Mesh {
@@ -252,6 +157,123 @@ pub fn main() -> anyhow::Result<()> {
             gate: gate.as_deref(),
             force,
         }),
+    }
+}
+
+/// `sprue run`: the scene (or the checkpoint to resume), the run, and what it wrote.
+fn run_command(
+    scene: SceneArgs,
+    out: Option<PathBuf>,
+    quiet: bool,
+    resume: Option<PathBuf>,
+    force: bool,
+) -> anyhow::Result<()> {
+    let stop = interrupt_flag()?;
+    let scene_overrides = scene.set.clone();
+    let (scene, out, resume) = match resume {
+        Some(dir) => {
+            let (scene, resume) = resume_scene(&dir, &scene, force)?;
+            (scene, dir, Some(resume))
+        }
+        None => {
+            let default_dir = out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("out").join(DEFAULT_NAME));
+            let scene = scene.load(&default_dir)?;
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            (scene, out, None)
+        }
+    };
+    let name = scene.name.clone();
+    if !quiet {
+        announce(&scene, &out, resume.as_ref());
+    }
+    let opts = RunOptions {
+        out_dir: Some(out.clone()),
+        progress: if quiet {
+            Progress::Quiet
+        } else {
+            Progress::Auto
+        },
+        overrides: match &resume {
+            Some(r) => r
+                .checkpoint
+                .header
+                .overrides
+                .iter()
+                .chain(&r.record.set)
+                .cloned()
+                .collect(),
+            None => scene_overrides,
+        },
+        stop: Some(stop),
+        resume,
+    };
+    let s = match run(scene, &opts, |_| {}) {
+        Ok(s) => s,
+        Err(e) => return Err(run_failed(e, &out)),
+    };
+    if !quiet {
+        report(&name, &s, &out);
+    }
+    Ok(())
+}
+
+/// The line a run starts with: what runs, from where, into where.
+fn announce(scene: &Scene, out: &Path, resume: Option<&Resume>) {
+    let name = &scene.name;
+    match resume {
+        Some(r) => eprintln!(
+            "[sprue] resuming {name} ({}) in {} from t = {:.6e} s, step {}{}",
+            scene.source,
+            out.display(),
+            r.record.time,
+            r.record.steps,
+            if r.record.changed.is_empty() {
+                String::new()
+            } else {
+                format!(", changed: {}", r.record.changed.join(", "))
+            }
+        ),
+        None => eprintln!(
+            "[sprue] running {name} ({}) into {}",
+            scene.source,
+            out.display()
+        ),
+    }
+}
+
+/// What a finished run prints: its figures, its files and, filling, how it filled.
+fn report(name: &str, s: &crate::io::Summary, out: &Path) {
+    println!(
+        "{name}: {} steps to t = {:.4} s in {:.1} s ({:.0} ns per particle per step, {:.1} \
+         neighbours, {} threads); {} fluid, {} wall, {} dummy particles",
+        s.steps,
+        s.t_reached,
+        s.wall_time_s,
+        s.ns_per_particle_step,
+        s.mean_neighbours,
+        s.threads,
+        s.particles.fluid,
+        s.particles.wall,
+        s.particles.dummy
+    );
+    println!(
+        "output: {0}/particles.pvd (open in ParaView), {0}/series.csv, {0}/summary.json",
+        out.display()
+    );
+    if let Some(f) = &s.fill {
+        let state = match (f.fill_time_s, f.short_shot) {
+            (Some(t), _) => format!("filled at t = {t:.4} s"),
+            (None, true) => "short shot".to_string(),
+            (None, false) => "not full at t_end".to_string(),
+        };
+        println!(
+            "filling: {state} (V/Q = {:.4} s), fill fraction {:.2} %; pictures {d}/fill_time.svg and {d}/fill_history.svg, fill-time map {d}/fill_time.vtu",
+            f.expected_fill_time_s,
+            100.0 * f.fill_fraction,
+            d = out.display(),
+        );
     }
 }
 
@@ -417,6 +439,13 @@ fn check(scene: &Scene) -> anyhow::Result<()> {
     let t0 = Instant::now();
     let mut sim = crate::Simulation::new(scene.clone())?;
     let setup = t0.elapsed().as_secs_f64();
+    let steps = describe(scene, &sim);
+    estimate(scene, &mut sim, steps, setup)
+}
+
+/// What `sprue check` prints of the scene as built: particles, the scheme and its choices,
+/// the pipeline, the first step, the schedule. Returns the expected number of steps.
+fn describe(scene: &Scene, sim: &crate::Simulation) -> Real {
     let (dt, limit) = sim.next_dt();
     let b = sim.boundary();
     let walls = b
@@ -449,7 +478,7 @@ fn check(scene: &Scene) -> anyhow::Result<()> {
     }
     println!("pipeline   {}", sim.pipeline());
     println!("first dt   {dt:.4e} s, set by the {limit} limit");
-    let fill_time = crate::run::expected_fill_time(&sim);
+    let fill_time = crate::run::expected_fill_time(sim);
     let horizon = fill_time.unwrap_or(scene.time.t_end);
     let steps = (horizon / dt).ceil();
     match fill_time {
@@ -473,7 +502,19 @@ fn check(scene: &Scene) -> anyhow::Result<()> {
         ),
         None => println!("checkpoint none (checkpoint.enabled = false)"),
     }
-    let start = time_steps(&mut sim)?;
+    steps
+}
+
+/// The run-time estimate from a few timed steps (for a filling scene, at the start and with
+/// the cavity full).
+fn estimate(
+    scene: &Scene,
+    sim: &mut crate::Simulation,
+    steps: Real,
+    setup: f64,
+) -> anyhow::Result<()> {
+    let fill_time = crate::run::expected_fill_time(sim);
+    let start = time_steps(sim)?;
     let (per_step, basis) = if fill_time.is_some() {
         // The melt grows from the first particles at the gate to the full cavity, and the cost
         // of a step with it: time a step of the full cavity too, and take the mean of the two

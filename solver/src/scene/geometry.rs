@@ -115,8 +115,6 @@ impl Geometry {
         raw: &RawScene,
         (dx, h_over_dx): (Real, Real),
     ) -> Result<Self, SceneError> {
-        let h = dx * h_over_dx;
-        let support = 3.0 * h;
         let mut periodic = [false; 3];
         for a in &raw.periodic {
             periodic[match a {
@@ -127,135 +125,24 @@ impl Geometry {
         }
         let shape = match &raw.geometry {
             &RawGeometry::Pipe { radius, length } => {
-                let radius = ck.positive("geometry.radius", radius, "the pipe radius (m)")?;
-                let length = ck.positive("geometry.length", length, "the pipe length (m)")?;
-                if periodic != [false, false, true] {
-                    return Err(ck.fail(
-                        "periodic",
-                        format!("{:?}", raw.periodic),
-                        "a pipe (geometry.kind = \"pipe\") has open ends: set \"periodic\": [\"z\"] \
-                         and only z",
-                    ));
-                }
-                if radius < 2.0 * dx {
-                    return Err(ck.fail(
-                        "dx",
-                        dx,
-                        format!(
-                            "the pipe radius {radius} m holds only {:.1} spacings; use dx <= radius / 4 \
-                             (radius / 8 for a useful result)",
-                            radius / dx
-                        ),
-                    ));
-                }
-                if length < 2.0 * support - 1e-12 * length {
-                    return Err(ck.fail(
-                        "geometry.length",
-                        length,
-                        format!(
-                            "the periodic length must be at least two kernel supports (6 h = {:.4e} m), \
-                             or a particle would meet two images of a neighbour",
-                            2.0 * support
-                        ),
-                    ));
-                }
-                let ratio = length / dx;
-                if (ratio - ratio.round()).abs() > 1e-6 * ratio {
-                    return Err(ck.fail(
-                        "dx",
-                        dx,
-                        format!(
-                            "the periodic length {length} m is {ratio:.4} spacings; it must be a whole \
-                             number: use dx = {:.6e}",
-                            length / ratio.round().max(1.0)
-                        ),
-                    ));
-                }
-                Shape::Pipe { radius, length }
+                pipe(ck, raw, (radius, length), periodic, dx * h_over_dx, dx)?
             }
             RawGeometry::Box { min, max, gate } => {
-                let (min, max) = (*min, *max);
-                if !(0..3).all(|a| min[a].is_finite() && max[a].is_finite() && max[a] > min[a]) {
-                    return Err(ck.fail(
-                        "geometry",
-                        format!("min {min:?}, max {max:?}"),
-                        "a box needs finite corners with max > min along every axis (m)",
-                    ));
-                }
-                if periodic.iter().any(|&p| p) {
-                    return Err(ck.fail(
-                        "periodic",
-                        format!("{:?}", raw.periodic),
-                        "a box geometry has walls all round: remove \"periodic\"",
-                    ));
-                }
-                let gate = gate.as_ref().map(|g| gate_in_metres(g, 1.0));
-                Shape::Box { min, max, gate }
+                boxed(ck, raw, (*min, *max), gate.as_ref(), periodic)?
+            }
+            RawGeometry::Mesh { .. } if periodic.iter().any(|&p| p) => {
+                return Err(ck.fail(
+                    "periodic",
+                    format!("{:?}", raw.periodic),
+                    "a mesh geometry has no periodic axes: remove \"periodic\"",
+                ));
             }
             RawGeometry::Mesh {
-                file: mesh_file,
+                file,
                 scale,
                 gate,
                 force,
-            } => {
-                if periodic.iter().any(|&p| p) {
-                    return Err(ck.fail(
-                        "periodic",
-                        format!("{:?}", raw.periodic),
-                        "a mesh geometry has no periodic axes: remove \"periodic\"",
-                    ));
-                }
-                let scale = ck.positive(
-                    "geometry.scale",
-                    *scale,
-                    "the scale (metres per file unit, 1e-3 for mm)",
-                )?;
-                let file = ck.file;
-                let base = std::path::Path::new(file)
-                    .parent()
-                    .filter(|p| !p.as_os_str().is_empty() && !file.starts_with('<'));
-                let path = base
-                    .map(|b| b.join(mesh_file))
-                    .unwrap_or_else(|| PathBuf::from(mesh_file));
-                let surface = sprue_mesher::load_mesh(&path, scale as f64)
-                    .map_err(|e| ck.fail("geometry.file", mesh_file, e.to_string()))?;
-                let rep = &surface.report;
-                let resolution =
-                    sprue_mesher::check_resolution(rep.lo, rep.hi, rep.volume, dx as f64);
-                match resolution {
-                    Err(Resolution::TooCoarse { across, thinnest }) if !force => {
-                        return Err(ck.fail(
-                            "dx",
-                            dx,
-                            format!(
-                                "gives {across:.1} particles across the mesh's thinnest side ({thinnest:.3e} m after \
-                                 geometry.scale = {scale}); at least {MIN_ACROSS} are needed. Check geometry.scale, use a \
-                                 smaller dx, or set geometry.force"
-                            ),
-                        ));
-                    }
-                    Err(Resolution::TooFine { particles }) if !force => {
-                        return Err(ck.fail(
-                            "dx",
-                            dx,
-                            format!(
-                                "would give about {particles:.3e} fluid particles (mesh volume {:.3e} m^3 after \
-                                 geometry.scale = {scale}), over {MAX_PARTICLES:.0e}. Check geometry.scale, use a larger \
-                                 dx, or set geometry.force",
-                                rep.volume
-                            ),
-                        ));
-                    }
-                    _ => {}
-                }
-                let s = scale as f64;
-                let gate = gate.as_ref().map(|g| gate_in_metres(g, s));
-                Shape::Mesh {
-                    file: path,
-                    surface: Arc::new(surface),
-                    gate,
-                }
-            }
+            } => mesh(ck, file, *scale, gate.as_ref(), *force, dx)?,
         };
         Ok(Self {
             shape,
@@ -264,6 +151,149 @@ impl Geometry {
             periodic,
         })
     }
+}
+
+/// A periodic pipe, checked against the spacing and the kernel support `3 h`.
+fn pipe(
+    ck: &Check<'_>,
+    raw: &RawScene,
+    (radius, length): (f64, f64),
+    periodic: [bool; 3],
+    h: Real,
+    dx: Real,
+) -> Result<Shape, SceneError> {
+    let support = 3.0 * h;
+    let radius = ck.positive("geometry.radius", radius, "the pipe radius (m)")?;
+    let length = ck.positive("geometry.length", length, "the pipe length (m)")?;
+    if periodic != [false, false, true] {
+        return Err(ck.fail(
+            "periodic",
+            format!("{:?}", raw.periodic),
+            "a pipe (geometry.kind = \"pipe\") has open ends: set \"periodic\": [\"z\"] \
+             and only z",
+        ));
+    }
+    if radius < 2.0 * dx {
+        return Err(ck.fail(
+            "dx",
+            dx,
+            format!(
+                "the pipe radius {radius} m holds only {:.1} spacings; use dx <= radius / 4 \
+                 (radius / 8 for a useful result)",
+                radius / dx
+            ),
+        ));
+    }
+    if length < 2.0 * support - 1e-12 * length {
+        return Err(ck.fail(
+            "geometry.length",
+            length,
+            format!(
+                "the periodic length must be at least two kernel supports (6 h = {:.4e} m), \
+                 or a particle would meet two images of a neighbour",
+                2.0 * support
+            ),
+        ));
+    }
+    let ratio = length / dx;
+    if (ratio - ratio.round()).abs() > 1e-6 * ratio {
+        return Err(ck.fail(
+            "dx",
+            dx,
+            format!(
+                "the periodic length {length} m is {ratio:.4} spacings; it must be a whole \
+                 number: use dx = {:.6e}",
+                length / ratio.round().max(1.0)
+            ),
+        ));
+    }
+    Ok(Shape::Pipe { radius, length })
+}
+
+/// A box with walls all round, and its gate.
+fn boxed(
+    ck: &Check<'_>,
+    raw: &RawScene,
+    (min, max): ([f64; 3], [f64; 3]),
+    gate: Option<&RawGate>,
+    periodic: [bool; 3],
+) -> Result<Shape, SceneError> {
+    if !(0..3).all(|a| min[a].is_finite() && max[a].is_finite() && max[a] > min[a]) {
+        return Err(ck.fail(
+            "geometry",
+            format!("min {min:?}, max {max:?}"),
+            "a box needs finite corners with max > min along every axis (m)",
+        ));
+    }
+    if periodic.iter().any(|&p| p) {
+        return Err(ck.fail(
+            "periodic",
+            format!("{:?}", raw.periodic),
+            "a box geometry has walls all round: remove \"periodic\"",
+        ));
+    }
+    let gate = gate.map(|g| gate_in_metres(g, 1.0));
+    Ok(Shape::Box { min, max, gate })
+}
+
+/// A mesh from its file, scaled to metres, checked against the spacing.
+fn mesh(
+    ck: &Check<'_>,
+    mesh_file: &str,
+    scale: f64,
+    gate: Option<&RawGate>,
+    force: bool,
+    dx: Real,
+) -> Result<Shape, SceneError> {
+    let scale = ck.positive(
+        "geometry.scale",
+        scale,
+        "the scale (metres per file unit, 1e-3 for mm)",
+    )?;
+    let file = ck.file;
+    let base = std::path::Path::new(file)
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty() && !file.starts_with('<'));
+    let path = base
+        .map(|b| b.join(mesh_file))
+        .unwrap_or_else(|| PathBuf::from(mesh_file));
+    let surface = sprue_mesher::load_mesh(&path, scale as f64)
+        .map_err(|e| ck.fail("geometry.file", mesh_file, e.to_string()))?;
+    let rep = &surface.report;
+    let resolution = sprue_mesher::check_resolution(rep.lo, rep.hi, rep.volume, dx as f64);
+    match resolution {
+        Err(Resolution::TooCoarse { across, thinnest }) if !force => {
+            return Err(ck.fail(
+                "dx",
+                dx,
+                format!(
+                    "gives {across:.1} particles across the mesh's thinnest side ({thinnest:.3e} m after \
+                     geometry.scale = {scale}); at least {MIN_ACROSS} are needed. Check geometry.scale, use a \
+                     smaller dx, or set geometry.force"
+                ),
+            ));
+        }
+        Err(Resolution::TooFine { particles }) if !force => {
+            return Err(ck.fail(
+                "dx",
+                dx,
+                format!(
+                    "would give about {particles:.3e} fluid particles (mesh volume {:.3e} m^3 after \
+                     geometry.scale = {scale}), over {MAX_PARTICLES:.0e}. Check geometry.scale, use a larger \
+                     dx, or set geometry.force",
+                    rep.volume
+                ),
+            ));
+        }
+        _ => {}
+    }
+    let s = scale as f64;
+    let gate = gate.map(|g| gate_in_metres(g, s));
+    Ok(Shape::Mesh {
+        file: path,
+        surface: Arc::new(surface),
+        gate,
+    })
 }
 
 /// The particle spacing and the smoothing-length ratio, `(dx, h_over_dx)`: checked before the

@@ -167,7 +167,7 @@ impl Choices {
     pub fn describe(&self, s: &ImplicitSettings) -> Vec<(&'static str, String)> {
         let number = self
             .viscous_number
-            .map_or("none (no gate)".to_string(), |v| format!("{v:.4}"));
+            .map_or("none (no gate)".to_string(), |v| format!("{v:.1}"));
         let auto = |on: bool, from: Real| {
             format!(
                 "auto: viscous number {} {from}",
