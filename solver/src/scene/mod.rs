@@ -114,6 +114,16 @@ impl Scene {
         self.geometry.h()
     }
 
+    /// A scene of the repository's `molds/` with overrides, for unit tests.
+    #[cfg(test)]
+    pub(crate) fn mold(file: &str, set: &[&str]) -> Self {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../molds")
+            .join(file);
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        Self::load(&path, &set).unwrap_or_else(|e| panic!("{e}"))
+    }
+
     /// Loads a scene file and applies `--set KEY=VALUE` overrides before validating.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, SceneError> {
         Self::from_value(

@@ -104,6 +104,21 @@ pub(crate) struct Walls {
     pub fluid_near: Vec<bool>,
 }
 
+impl Walls {
+    /// The walls as a pair loop reads them, with the extra stress `tau` (empty: none).
+    pub fn view<'a>(&'a self, boundary: &'a BoundarySet, tau: &'a [Mat3]) -> WallView<'a> {
+        WallView {
+            pos: &boundary.pos,
+            p: &self.p,
+            rho: &self.rho,
+            v_ghost: &self.v,
+            tau,
+            volume: boundary.volume,
+            kind: &boundary.kind,
+        }
+    }
+}
+
 /// What the shared stages read of the scene, computed once at set-up.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Params {
@@ -225,15 +240,7 @@ impl Core {
     pub fn velocity_gradient<W: Wrap>(&mut self, wrap: W, tau: &mut [Mat3]) {
         let ctx = context!(self, wrap);
         let (f, w) = (&mut self.fields, &self.walls);
-        let wall = WallView {
-            pos: &self.boundary.pos,
-            p: &w.p,
-            rho: &w.rho,
-            v_ghost: &w.v,
-            tau: &[],
-            volume: self.boundary.volume,
-            kind: &self.boundary.kind,
-        };
+        let wall = w.view(&self.boundary, &[]);
         let fluid = FluidView {
             pos: &f.pos_new,
             vel: &f.vel_pred,
@@ -264,15 +271,7 @@ impl Core {
             ..neighbours_only!(self, wrap)
         };
         let (f, w) = (&mut self.fields, &self.walls);
-        let wall = WallView {
-            pos: &self.boundary.pos,
-            p: &w.p,
-            rho: &w.rho,
-            v_ghost: &w.v,
-            tau: &[],
-            volume: self.boundary.volume,
-            kind: &self.boundary.kind,
-        };
+        let wall = w.view(&self.boundary, &[]);
         let fluid = FluidView {
             pos: &self.fluid.pos,
             vel: &self.fluid.vel,

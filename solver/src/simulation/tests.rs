@@ -6,11 +6,7 @@ use crate::particles::FluidSet;
 use crate::Scene;
 
 fn scene(file: &str, set: &[&str]) -> Scene {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../molds")
-        .join(file);
-    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-    Scene::load(&path, &set).unwrap_or_else(|e| panic!("{e}"))
+    Scene::mold(file, set)
 }
 
 /// The tracer of each particle is its id at the start, 0 for particles seeded since.

@@ -6,14 +6,29 @@ use super::plan::MomentumVariant;
 use super::Explicit;
 use crate::error::SolverError;
 use crate::integrate;
-use crate::math::Real;
+use crate::math::{Mat3, Real};
 use crate::neighbors::Wrap;
 use crate::particles::kind;
 use crate::passes::boundary;
 use crate::passes::momentum::{self, ViscousForm};
-use crate::passes::{self, FluidView, WallView};
+use crate::passes::{self, FluidView};
 use crate::simulation::core::{context, neighbours_only, Core};
 use rayon::prelude::*;
+
+/// The evaluated state as the pair loops read it, with the explicit step's stresses.
+fn evaluated<'a>(c: &'a Core, (tau, art): (&'a [Mat3], &'a [Mat3])) -> FluidView<'a> {
+    let f = &c.fields;
+    FluidView {
+        pos: &f.pos_new,
+        vel: &f.vel_pred,
+        rho: &f.rho_pred,
+        mass: &c.fluid.mass,
+        p: &f.p,
+        mu: &f.mu,
+        tau,
+        art,
+    }
+}
 
 impl Explicit {
     pub(super) fn drift(&mut self, c: &mut Core, dt: Real) {
@@ -86,26 +101,9 @@ impl Explicit {
 
     pub(super) fn momentum<W: Wrap>(&mut self, c: &mut Core, wrap: W, v: MomentumVariant) {
         let ctx = context!(c, wrap);
-        let (f, w, own) = (&c.fields, &c.walls, &mut self.fields);
-        let wall = WallView {
-            pos: &c.boundary.pos,
-            p: &w.p,
-            rho: &w.rho,
-            v_ghost: &w.v,
-            tau: &self.wall_tau,
-            volume: c.boundary.volume,
-            kind: &c.boundary.kind,
-        };
-        let fluid = FluidView {
-            pos: &f.pos_new,
-            vel: &f.vel_pred,
-            rho: &f.rho_pred,
-            mass: &c.fluid.mass,
-            p: &f.p,
-            mu: &f.mu,
-            tau: &own.tau,
-            art: &own.art,
-        };
+        let (w, own) = (&c.walls, &mut self.fields);
+        let wall = w.view(&c.boundary, &self.wall_tau);
+        let fluid = evaluated(c, (&own.tau, &own.art));
         let (acc, drho) = (&mut own.acc_new, &mut own.drho_new);
         // One monomorphised pair loop per combination of terms: a pair pays only for its own.
         // The consistent pressure form is for confined flow, without the free-surface terms.
@@ -147,17 +145,8 @@ impl Explicit {
 
     pub(super) fn xsph<W: Wrap>(&mut self, c: &mut Core, wrap: W, eps: Real) {
         let ctx = context!(c, wrap);
-        let (f, own) = (&c.fields, &mut self.fields);
-        let fluid = FluidView {
-            pos: &f.pos_new,
-            vel: &f.vel_pred,
-            rho: &f.rho_pred,
-            mass: &c.fluid.mass,
-            p: &f.p,
-            mu: &f.mu,
-            tau: &own.tau,
-            art: &own.art,
-        };
+        let own = &mut self.fields;
+        let fluid = evaluated(c, (&own.tau, &own.art));
         passes::xsph::compute(&ctx, &fluid, &c.fluid.kind, eps, &mut own.xsph);
     }
 

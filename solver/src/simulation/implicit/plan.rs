@@ -222,11 +222,7 @@ mod tests {
     use crate::scene::Solver;
 
     fn scene(file: &str, set: &[&str]) -> Scene {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../molds")
-            .join(file);
-        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-        Scene::load(&path, &set).unwrap_or_else(|e| panic!("{e}"))
+        Scene::mold(file, set)
     }
 
     fn choices(s: &Scene) -> Choices {

@@ -6,10 +6,26 @@ use crate::error::SolverError;
 use crate::krylov::{self, Stop};
 use crate::math::{Real, Vec3};
 use crate::passes::implicit_viscosity::{self as visc, Fluid, Operator, Walls};
+use crate::passes::neighbour_list::PairList;
 use crate::passes::pressure_poisson::role;
 use crate::simulation::core::Core;
 use crate::simulation::solve_log::ViscousSolver;
 use rayon::prelude::*;
+
+/// The viscous operator over the step's lists, with the ghost walls' list where they are on.
+fn operator<'a>(
+    (fluid, wall): (&'a PairList, &'a PairList),
+    ghost: Option<&'a PairList>,
+    (cf, cw): (&'a [Real], &'a [Real]),
+) -> Operator<'a> {
+    Operator {
+        fluid,
+        wall,
+        ghost,
+        cf,
+        cw,
+    }
+}
 
 impl Implicit {
     /// `v*` from the committed state: the coefficients, the warm start and the solve.
@@ -60,13 +76,11 @@ impl Implicit {
         let body_force = c.params.pairs.body_force;
         visc::rhs(dt, body_force, &fluid, &walls, lists, &mut self.fields.rhs);
         let ghost = self.choices.solver == ViscousSolver::BiCgStab;
-        let op = Operator {
-            fluid: &l.fluid,
-            wall: &l.wall,
-            ghost: ghost.then_some(&l.ghost),
-            cf: &s.cf,
-            cw: &s.cw,
-        };
+        let op = operator(
+            (&l.fluid, &l.wall),
+            ghost.then_some(&l.ghost),
+            (&s.cf, &s.cw),
+        );
         op.inverse_diagonal(&l.ghost_sum, &mut s.dinv_v);
     }
 
@@ -103,13 +117,11 @@ impl Implicit {
         };
         let (l, s) = (&mut self.lists, &mut self.solves);
         let ghost = self.choices.solver == ViscousSolver::BiCgStab;
-        let op = Operator {
-            fluid: &l.fluid,
-            wall: &l.wall,
-            ghost: ghost.then_some(&l.ghost),
-            cf: &s.cf,
-            cw: &s.cw,
-        };
+        let op = operator(
+            (&l.fluid, &l.wall),
+            ghost.then_some(&l.ghost),
+            (&s.cf, &s.cw),
+        );
         let ghost_v = &mut l.ghost_v;
         let apply = |x: &[Vec3], y: &mut [Vec3]| op.apply(x, ghost_v, y);
         let (rhs, x, mass) = (&self.fields.rhs, &mut c.fields.vel_pred, &c.fluid.mass);

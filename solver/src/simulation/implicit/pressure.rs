@@ -459,100 +459,45 @@ mod tests {
         let fl = row_of_three();
         let (rate, dt) = (0.1, 1e-3);
         let div = [2.0, -1.0, 0.5];
-        let dinv = [1.0; 3];
-        // Particle 0 compressed by 10 %, 1 drawn apart by 10 %, 2 at rest; 2 is at the surface.
+        // Particle 0 compressed by 10 %, 1 drawn apart by 10 %, 2 at rest.
         let sums = [1.1, 0.9, 1.0];
-        let role = [role::INTERIOR, role::INTERIOR, role::SURFACE];
-        let (mut source, mut q) = ([0.0; 3], [0.0; 3]);
-        for two_sided in [false, true] {
-            source_for(
+        let run = |role: &[u8], dinv: &[Real], two_sided: bool| {
+            let (mut source_out, mut q) = ([0.0; 3], [0.0; 3]);
+            let out = (&mut source_out[..], &mut q[..]);
+            source(
                 &fl,
-                &role,
-                &dinv,
-                &sums,
-                two_sided,
+                (role, dinv, &sums),
+                (true, two_sided),
                 rate,
                 &div,
                 dt,
-                &mut source,
-                &mut q,
+                out,
             );
+            (source_out, q)
+        };
+        // Particle 2 is at the surface.
+        let role = [role::INTERIOR, role::INTERIOR, role::SURFACE];
+        for two_sided in [false, true] {
+            let (source, q) = run(&role, &[1.0; 3], two_sided);
             println!("two-sided {two_sided}: q {q:?}, source {source:?}");
             assert!((q[0] - rate * 0.1).abs() < 1e-12);
             // Particle 1 has a surface neighbour (2): its low sum is the kernel's truncation,
             // not expansion, both ways.
             assert_eq!(q[1], 0.0);
             assert_eq!((q[2], source[2]), (0.0, 0.0), "no equation at the surface");
-            assert!((source[0] - (-div[0] / dt + q[0] / (dt * dt))).abs() < 1e-6 * source[0].abs());
+            let expected = -div[0] / dt + q[0] / (dt * dt);
+            assert!((source[0] - expected).abs() < 1e-6 * source[0].abs());
             assert_eq!(source[1], -div[1] / dt);
         }
         // Away from the surface, two-sided: particle 1's expansion is undone too.
         let role = [role::INTERIOR; 3];
-        source_for(
-            &fl,
-            &role,
-            &dinv,
-            &sums,
-            true,
-            rate,
-            &div,
-            dt,
-            &mut source,
-            &mut q,
-        );
+        let (_, q) = run(&role, &[1.0; 3], true);
         assert!((q[1] + rate * 0.1).abs() < 1e-12, "{q:?}");
-        source_for(
-            &fl,
-            &role,
-            &dinv,
-            &sums,
-            false,
-            rate,
-            &div,
-            dt,
-            &mut source,
-            &mut q,
-        );
+        let (_, q) = run(&role, &[1.0; 3], false);
         assert_eq!(q[1], 0.0, "one-sided: {q:?}");
         // A particle without coefficients has no equation.
-        let dinv = [1.0, 0.0, 1.0];
-        source_for(
-            &fl,
-            &role,
-            &dinv,
-            &sums,
-            true,
-            rate,
-            &div,
-            dt,
-            &mut source,
-            &mut q,
-        );
+        let (source, q) = run(&role, &[1.0, 0.0, 1.0], true);
         assert_eq!((q[1], source[1]), (0.0, 0.0));
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn source_for(
-        fl: &PairList,
-        role: &[u8],
-        dinv: &[Real],
-        sums: &[Real],
-        two_sided: bool,
-        rate: Real,
-        div: &[Real],
-        dt: Real,
-        source_out: &mut [Real],
-        q: &mut [Real],
-    ) {
-        source(
-            fl,
-            (role, dinv, sums),
-            (true, two_sided),
-            rate,
-            div,
-            dt,
-            (source_out, q),
-        );
     }
 
     #[test]
