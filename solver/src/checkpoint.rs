@@ -222,6 +222,26 @@ impl Loaded {
     }
 }
 
+/// Whether the checkpoint's header names this build's float type and version.
+fn built_alike(header: &Header) -> Result<(), String> {
+    if header.real != crate::math::REAL_NAME {
+        return Err(format!(
+            "it was written by a build computing in {}, this one computes in {}: resume it with \
+             a build of the same float type",
+            header.real,
+            crate::math::REAL_NAME
+        ));
+    }
+    if header.sprue != env!("CARGO_PKG_VERSION") {
+        return Err(format!(
+            "it was written by sprue {}, this is sprue {}: resume it with the version that wrote it",
+            header.sprue,
+            env!("CARGO_PKG_VERSION")
+        ));
+    }
+    Ok(())
+}
+
 /// Reads and checks the checkpoint at `path`.
 pub fn read(path: &Path) -> Result<Loaded, CheckpointError> {
     let refuse = |message: String| CheckpointError::Refused {
@@ -290,21 +310,7 @@ pub fn read(path: &Path) -> Result<Loaded, CheckpointError> {
     }
     let header: Header = serde_json::from_slice(&bytes[16..header_end])
         .map_err(|e| refuse(format!("its header does not parse: {e}")))?;
-    if header.real != crate::math::REAL_NAME {
-        return Err(refuse(format!(
-            "it was written by a build computing in {}, this one computes in {}: resume it with \
-             a build of the same float type",
-            header.real,
-            crate::math::REAL_NAME
-        )));
-    }
-    if header.sprue != env!("CARGO_PKG_VERSION") {
-        return Err(refuse(format!(
-            "it was written by sprue {}, this is sprue {}: resume it with the version that wrote it",
-            header.sprue,
-            env!("CARGO_PKG_VERSION")
-        )));
-    }
+    built_alike(&header).map_err(refuse)?;
     bytes.truncate(end - 32);
     Ok(Loaded {
         path: path.to_path_buf(),

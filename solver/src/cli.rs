@@ -352,6 +352,32 @@ fn interrupt_flag() -> anyhow::Result<Arc<AtomicUsize>> {
 /// scene read again from its file with the overrides it ran with, then this resume's `--set`.
 /// A scene file changed since the checkpoint, or a `--set` that changes the particle set, is
 /// refused with what changed unless `force`.
+/// The scene file a resume reads: the one given, or the one the checkpoint names.
+fn resume_file(
+    dir: &Path,
+    args: &SceneArgs,
+    loaded: &checkpoint::Loaded,
+) -> anyhow::Result<PathBuf> {
+    args.scene
+        .clone()
+        .or_else(|| loaded.header.scene_file.clone())
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "{}: the checkpoint names no scene file: give it, sprue run --resume {} SCENE",
+                loaded.path.display(),
+                dir.display()
+            )
+        })
+}
+
+/// Scene changes as message lines, `\n  key: change`.
+fn show(changes: &[(String, String)]) -> String {
+    changes
+        .iter()
+        .map(|(k, v)| format!("\n  {k}: {v}"))
+        .collect()
+}
+
 fn resume_scene(
     dir: &std::path::Path,
     args: &SceneArgs,
@@ -359,17 +385,7 @@ fn resume_scene(
 ) -> anyhow::Result<(Scene, Resume)> {
     let loaded = checkpoint::read(&dir.join(checkpoint::FILE_NAME))?;
     let h = &loaded.header;
-    let file = args
-        .scene
-        .clone()
-        .or_else(|| h.scene_file.clone())
-        .ok_or_else(|| {
-            anyhow::anyhow!(
-                "{}: the checkpoint names no scene file: give it, sprue run --resume {} SCENE",
-                loaded.path.display(),
-                dir.display()
-            )
-        })?;
+    let file = resume_file(dir, args, &loaded)?;
     let as_run = Scene::input_of(&file, &h.overrides).with_context(|| {
         format!(
             "cannot read the scene of the checkpoint {} again (give it: sprue run --resume {} SCENE)",
@@ -381,11 +397,6 @@ fn resume_scene(
     let all: Vec<String> = h.overrides.iter().chain(&args.set).cloned().collect();
     let value = Scene::input_of(&file, &all)?;
     let set = checkpoint::scene_changes(&as_run, &value);
-    let show = |c: &[(String, String)]| {
-        c.iter()
-            .map(|(k, v)| format!("\n  {k}: {v}"))
-            .collect::<String>()
-    };
     if !since.is_empty() && !force {
         anyhow::bail!(
             "{} changed since the checkpoint {} was written:{}\nUndo the change, or resume with \

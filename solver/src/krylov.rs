@@ -217,10 +217,7 @@ pub fn cg_with<T: Unknown>(
         ..
     } = space;
     apply(x, q);
-    r.par_iter_mut()
-        .zip(b.par_iter().zip(q.par_iter()))
-        .with_min_len(4 * CHUNK)
-        .for_each(|(r, (&b, &q))| *r = b - q);
+    difference(b, q, r);
     let reference = |x: &[T], partial: &mut Vec<Real>| {
         let xn = if stop.x_weight > 0.0 {
             wdot(mass, x, x, partial).sqrt()
@@ -253,14 +250,7 @@ pub fn cg_with<T: Unknown>(
             };
         }
         let alpha = rz / pq;
-        x.par_iter_mut()
-            .zip(r.par_iter_mut())
-            .zip(p.par_iter().zip(q.par_iter()))
-            .with_min_len(4 * CHUNK)
-            .for_each(|((x, r), (&p, &q))| {
-                *x = *x + p * alpha;
-                *r = *r - q * alpha;
-            });
+        step_along(alpha, (p, q), x, r);
         res = relative(wdot(mass, r, r, partial).sqrt(), reference(x, partial));
         if res <= stop.tol {
             return Report {
@@ -274,16 +264,41 @@ pub fn cg_with<T: Unknown>(
         let rz_new = wdot(mass, r, z, partial);
         let beta = rz_new / rz;
         rz = rz_new;
-        p.par_iter_mut()
-            .zip(z.par_iter())
-            .with_min_len(4 * CHUNK)
-            .for_each(|(p, &z)| *p = z + *p * beta);
+        next_direction(beta, z, p);
     }
     Report {
         iterations: stop.max_iterations,
         residual: res,
         converged: false,
     }
+}
+
+/// `r = b - q`.
+fn difference<T: Unknown>(b: &[T], q: &[T], r: &mut [T]) {
+    r.par_iter_mut()
+        .zip(b.par_iter().zip(q.par_iter()))
+        .with_min_len(4 * CHUNK)
+        .for_each(|(r, (&b, &q))| *r = b - q);
+}
+
+/// One CG step along `p`: `x += alpha p`, `r -= alpha q` (`q = A p`).
+fn step_along<T: Unknown>(alpha: Real, (p, q): (&[T], &[T]), x: &mut [T], r: &mut [T]) {
+    x.par_iter_mut()
+        .zip(r.par_iter_mut())
+        .zip(p.par_iter().zip(q.par_iter()))
+        .with_min_len(4 * CHUNK)
+        .for_each(|((x, r), (&p, &q))| {
+            *x = *x + p * alpha;
+            *r = *r - q * alpha;
+        });
+}
+
+/// The next CG direction, `p = z + beta p`.
+fn next_direction<T: Unknown>(beta: Real, z: &[T], p: &mut [T]) {
+    p.par_iter_mut()
+        .zip(z.par_iter())
+        .with_min_len(4 * CHUNK)
+        .for_each(|(p, &z)| *p = z + *p * beta);
 }
 
 /// Solves `A x = b` for a general (non-symmetric) `A` by BiCGStab (van der Vorst 1992), right

@@ -15,11 +15,11 @@ pub(super) struct Frames {
 
 impl Frames {
     /// The frames of a run into `dir`; the folder is made at the start or the resume.
-    pub fn new(dir: &Path, _sim: &Simulation) -> Result<Self, SolverError> {
-        Ok(Self {
+    pub fn new(dir: &Path) -> Self {
+        Self {
             dir: dir.to_path_buf(),
             writer: None,
-        })
+        }
     }
 
     /// Brings the fields it writes up to date, then writes the frame and its series row.

@@ -55,7 +55,7 @@ pub(super) fn outputs_of(
 ) -> Result<Vec<Box<dyn RunOutput>>, SolverError> {
     let mut outputs: Vec<Box<dyn RunOutput>> = Vec::new();
     if let Some(dir) = out_dir {
-        outputs.push(Box::new(Frames::new(dir, sim)?));
+        outputs.push(Box::new(Frames::new(dir)));
     }
     if sim.scene().process.inflow.is_some() {
         outputs.push(Box::new(Filling::new(sim, out_dir)));
